@@ -1,0 +1,61 @@
+"""The field registry: the single source of truth for every per-particle array.
+
+Each :class:`Field` says how an array is stored in memory (``ParticleSet``), what it is called
+in the Phantom-style view (``/particles``) and the GADGET-style view (``/PartType0``) of a
+snapshot, its physical dimension (exponents of length, mass, time in code units), its on-disk
+dtype, and whether a restart needs it.  Readers, writers, ``starsph info`` and the docs table
+are all generated from :data:`PARTICLE_FIELDS` (ecosystem.md section 3.5, lesson 1).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+L, M, T = 1, 1, 1
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str                    # attribute of ParticleSet and dataset name under /particles
+    ncomp: int                   # 1 for scalars, 3 for vectors (stored (3, N) in memory, (N, 3) on disk)
+    dtype: str                   # in-memory dtype
+    dims: tuple                  # (length, mass, time) exponents; ("B",) for magnetic fields
+    description: str
+    restart: bool                # needed to continue a run bitwise
+    gadget: str | None = None    # name in /PartType0 (hard link), if any
+    unit: str = ""               # astropy unit string of the cgs value, for humans
+    disk_dtype: str | None = None
+
+    @property
+    def stored_dtype(self) -> str:
+        return self.disk_dtype or self.dtype
+
+
+PARTICLE_FIELDS: tuple[Field, ...] = (
+    Field("iorig", 1, "int64", (0, 0, 0), "unique particle identifier", True, "ParticleIDs"),
+    Field("itype", 1, "int8", (0, 0, 0), "particle type (1 = gas, Phantom convention)", True),
+    Field("xyz", 3, "float64", (1, 0, 0), "position", True, "Coordinates", "cm"),
+    Field("vxyz", 3, "float64", (1, 0, -1), "velocity", True, "Velocities", "cm s-1"),
+    Field("m", 1, "float64", (0, 1, 0), "particle mass", True, "Masses", "g"),
+    Field("h", 1, "float64", (1, 0, 0),
+          "smoothing length h (kernel support radkern*h; h = hfact (m/rho)^(1/3))", True, None, "cm"),
+    Field("u", 1, "float64", (2, 0, -2), "specific internal energy", True, "InternalEnergy", "erg g-1"),
+    Field("alpha", 1, "float64", (0, 0, 0), "artificial viscosity parameter (Cullen & Dehnen 2010)", True),
+    Field("axyz", 3, "float64", (1, 0, -2), "acceleration at the last force evaluation", True, None, "cm s-2"),
+    Field("dudt", 1, "float64", (2, 0, -3), "du/dt at the last force evaluation", True, None, "erg g-1 s-1"),
+    Field("rho", 1, "float64", (-3, 1, 0), "SPH density", False, "Density", "g cm-3"),
+    Field("omega", 1, "float64", (0, 0, 0), "grad-h term Omega (Price & Monaghan 2004b)", False),
+    Field("pressure", 1, "float64", (-1, 1, -2), "gas pressure", False, None, "dyn cm-2", "float32"),
+    Field("cs", 1, "float64", (1, 0, -1), "sound speed", False, None, "cm s-1", "float32"),
+    Field("divv", 1, "float64", (0, 0, -1), "velocity divergence", False, None, "s-1", "float32"),
+    Field("curlvxyz", 3, "float64", (0, 0, -1), "velocity curl", False, None, "s-1", "float32"),
+)
+
+FIELD_BY_NAME = {f.name: f for f in PARTICLE_FIELDS}
+
+
+def allocate(field: Field, n: int) -> np.ndarray:
+    """A zeroed in-memory array for ``field`` with ``n`` particles."""
+    shape = (n,) if field.ncomp == 1 else (field.ncomp, n)
+    return np.zeros(shape, dtype=field.dtype)

@@ -1,0 +1,165 @@
+"""The step driver: orchestrates tree, density, EOS, switches and forces; computes nothing itself.
+
+Kick-drift-kick leapfrog (Verlet 1967; Price et al. 2018 eqs. 68-70) with global timesteps:
+  v^{1/2} = v^n + dt/2 a^n,  x^{n+1} = x^n + dt v^{1/2},
+  a^{n+1} = a(x^{n+1}, v* = v^{1/2} + dt/2 a^n),  v^{n+1} = v^{1/2} + dt/2 a^{n+1},
+and the same for u.  The state after a step (positions, velocities, u, h, alpha and the last
+derivatives) is all that the next step reads, so a run restarted from a snapshot continues
+bitwise as if it had never stopped.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+
+from ..density import density_pass
+from ..eos import eos_pass
+from ..forces import cullen_dehnen_update, force_pass
+from ..physics import Physics
+from ..state import SimState
+from ..tree import build_tree, morton_order, update_node_h
+
+
+class SimulationError(RuntimeError):
+    """A run cannot continue (bad state, failed h iteration, collapsed timestep)."""
+
+
+PHASES = ("tree", "density", "force", "other")
+
+
+class Simulation:
+    def __init__(self, state: SimState, phys: Physics):
+        self.state = state
+        self.phys = phys
+        kinfo = phys.kinfo
+        self._kid, self._radkern, self._cnorm = kinfo.kid, kinfo.radkern, kinfo.cnorm
+        box = state.box
+        self.period = np.zeros(3)
+        if box is not None:
+            self.period[:] = [box.size[k] if box.periodic[k] else 0.0 for k in range(3)]
+        periodic = self.period[self.period > 0]
+        self.hmax_allowed = (0.4999 * periodic.min() / self._radkern) if periodic.size else math.inf
+        self.timers = dict.fromkeys(PHASES, 0.0)
+        self.tree = None
+        n = state.particles.n
+        self._ddivvdt = np.zeros(n)
+        self._nneigh = np.zeros(n, np.int64)
+        self._dt_particle = np.zeros(n)
+        if not state.header:
+            state.header.update(phys.header())
+        p = state.particles
+        if state.step == 0 and state.time == 0.0 and not np.any(p.alpha):
+            p.alpha[:] = phys.alpha_init
+
+    # -- one evaluation of all derivatives -------------------------------------------------
+    def _order(self, extras):
+        """Wrap into the box, sort along the Morton curve, build the tree."""
+        t0 = _time.perf_counter()
+        st, p = self.state, self.state.particles
+        if st.box is not None:
+            st.box.wrap(p.xyz)
+            lo, hi = st.box.lo, st.box.hi
+        else:
+            lo = hi = None
+        perm, keys = morton_order(p.xyz, lo, hi)
+        p.reorder(perm)
+        extras = [np.ascontiguousarray(a[..., perm]) for a in extras]
+        self._ddivvdt = self._ddivvdt[perm]
+        self.tree = build_tree(keys, p.xyz, p.h, p.m, self.phys.leaf_size)
+        self.timers["tree"] += _time.perf_counter() - t0
+        return extras
+
+    def derivatives(self, dt_switch: float, extras=()):
+        """Density, EOS, viscosity switch and forces at the current positions.
+
+        ``extras`` are arrays (..., N) that must follow the particles' reordering.
+        Returns them reordered; sets ``state.dt_next``.
+        """
+        extras = self._order(extras)
+        p, phys, tr = self.state.particles, self.phys, self.tree
+        t0 = _time.perf_counter()
+        nfail = density_pass(self._kid, self._radkern, self._cnorm, phys.hfact, phys.tol_h,
+                             self.hmax_allowed, tr.start, tr.end, tr.right, tr.skip, tr.bmin,
+                             tr.bmax, tr.hmax, tr.leaves, p.xyz, p.vxyz, p.axyz, p.m, p.h,
+                             self.period, p.rho, p.omega, p.divv, p.curlvxyz, self._ddivvdt,
+                             self._nneigh)
+        t1 = _time.perf_counter()
+        self.timers["density"] += t1 - t0
+        if nfail:
+            raise SimulationError(
+                f"smoothing-length iteration failed for {nfail} particle(s) at t = {self.state.time:.6g}: "
+                f"h would exceed {self.hmax_allowed:.4g} (kernel support must stay below half the "
+                "periodic box) or did not converge; use more particles or a larger box")
+        update_node_h(tr, p.h)
+        eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
+        if phys.switch:
+            cullen_dehnen_update(p.alpha, phys.alpha_min, phys.alpha_max, phys.decay, dt_switch,
+                                 p.h, p.cs, p.divv, p.curlvxyz, self._ddivvdt)
+        t2 = _time.perf_counter()
+        self.timers["other"] += t2 - t1
+        force_pass(self._kid, self._radkern, self._cnorm, phys.beta, phys.alpha_u,
+                   phys.cond_signal, phys.evolve_u, phys.c_cour, phys.c_force,
+                   tr.start, tr.end, tr.right, tr.skip, tr.bmin, tr.bmax, tr.hmax, tr.leaves,
+                   p.xyz, p.vxyz, p.u, p.m, p.h, p.rho, p.omega, p.pressure, p.cs, p.alpha,
+                   self.period, p.axyz, p.dudt, self._dt_particle)
+        t3 = _time.perf_counter()
+        self.timers["force"] += t3 - t2
+        dt = float(self._dt_particle.min())
+        self.state.dt_next = min(dt, phys.dt_max)
+        if not (self.state.dt_next > 0.0 and math.isfinite(self.state.dt_next)):
+            raise SimulationError(f"timestep is {self.state.dt_next!r} at t = {self.state.time:.6g}")
+        self.timers["other"] += _time.perf_counter() - t3
+        return extras
+
+    def initialise(self):
+        """Derivatives at the initial time (skipped for a restart: they are in the snapshot)."""
+        if self.state.dt_next == 0.0:
+            self.derivatives(0.0)
+
+    # -- the leapfrog step ---------------------------------------------------------------------
+    def step(self, dt: float) -> None:
+        t0 = _time.perf_counter()
+        p = self.state.particles
+        half = 0.5 * dt
+        p.vxyz += half * p.axyz                       # kick
+        v_half = p.vxyz.copy()
+        p.xyz += dt * p.vxyz                          # drift
+        p.vxyz += half * p.axyz                       # predicted v at the new time
+        if self.phys.evolve_u:
+            p.u += half * p.dudt
+            u_half = p.u.copy()
+            p.u += half * p.dudt
+        else:
+            u_half = p.u
+        self.timers["other"] += _time.perf_counter() - t0
+        v_half, u_half = self.derivatives(dt, (v_half, u_half))
+        t1 = _time.perf_counter()
+        p.vxyz[:] = v_half + half * p.axyz            # kick
+        if self.phys.evolve_u:
+            p.u[:] = u_half + half * p.dudt
+        self.state.time += dt
+        self.state.step += 1
+        self.timers["other"] += _time.perf_counter() - t1
+
+    # -- diagnostics ----------------------------------------------------------------------------
+    def globals(self) -> dict:
+        """Conserved quantities and extremes (Phantom .ev columns, code units)."""
+        p = self.state.particles
+        m = p.m
+        ekin = 0.5 * float(np.sum(m * np.sum(p.vxyz**2, axis=0)))
+        etherm = float(np.sum(m * p.u)) if self.phys.evolve_u else 0.0
+        mom = np.sum(m * p.vxyz, axis=1)
+        ang = np.sum(m * np.cross(p.xyz.T, p.vxyz.T).T, axis=1)
+        mtot = float(np.sum(m))
+        com = np.sum(m * p.xyz, axis=1) / mtot
+        vrms = math.sqrt(2.0 * ekin / mtot)
+        cs_mean = float(np.sum(m * p.cs)) / mtot
+        return {"time": self.state.time, "ekin": ekin, "etherm": etherm, "emag": 0.0,
+                "epot": 0.0, "etot": ekin + etherm, "totmom": float(np.linalg.norm(mom)),
+                "angtot": float(np.linalg.norm(ang)), "rhomax": float(p.rho.max()),
+                "rhoave": float(np.mean(p.rho)), "dt": self.state.dt_next,
+                "rmsmach": vrms / cs_mean if cs_mean > 0 else 0.0, "vrms": vrms,
+                "xcom": com[0], "ycom": com[1], "zcom": com[2], "alphamax": float(p.alpha.max()),
+                "px": mom[0], "py": mom[1], "pz": mom[2], "Lx": ang[0], "Ly": ang[1], "Lz": ang[2]}

@@ -1,0 +1,38 @@
+"""Snapshot and time-series I/O.
+
+* :mod:`starsph.io.snapshot`: the dual-view HDF5 snapshot (Phantom-style ``/header``,
+  ``/particles``, ``/sinks`` plus GADGET-style ``/Header``, ``/Units``, ``/PartType0``,
+  ``/PartType5`` made of hard links), written atomically and read back bitwise for restarts
+  (``reference/ecosystem.md`` sections 1.7 and 2.6).
+* :mod:`starsph.io.evfile`: Phantom-compatible ``.ev`` ASCII time series.
+"""
+from .evfile import EvFile, read_ev
+from .snapshot import (
+    LAYOUT_VERSION,
+    Snapshot,
+    SnapshotError,
+    describe,
+    find_snapshots,
+    latest_valid_snapshot,
+    load_snapshot,
+    read_sinks,
+    read_snapshot,
+    snapshot_path,
+    write_snapshot,
+)
+
+__all__ = [
+    "EvFile",
+    "read_ev",
+    "LAYOUT_VERSION",
+    "Snapshot",
+    "SnapshotError",
+    "describe",
+    "find_snapshots",
+    "latest_valid_snapshot",
+    "load_snapshot",
+    "read_sinks",
+    "read_snapshot",
+    "snapshot_path",
+    "write_snapshot",
+]

@@ -1,0 +1,66 @@
+"""Structure-of-arrays particle container.
+
+Every array named in :data:`starsph.fields.PARTICLE_FIELDS` is an attribute: scalars have
+shape ``(N,)``, vectors ``(3, N)`` (each component contiguous), all float64 except ids and
+types.  A ParticleSet holds the particles of *this* process; ``iorig`` identifies a particle
+globally, so nothing assumes that one rank holds every particle.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .fields import FIELD_BY_NAME, PARTICLE_FIELDS, allocate
+
+
+class ParticleSet:
+    """Gas particles as a structure of arrays (one attribute per registry field)."""
+
+    def __init__(self, n: int):
+        if n < 0:
+            raise ValueError("number of particles must be >= 0")
+        for field in PARTICLE_FIELDS:
+            setattr(self, field.name, allocate(field, n))
+        self.iorig[:] = np.arange(n, dtype=np.int64)
+        self.itype[:] = 1
+
+    @classmethod
+    def from_arrays(cls, xyz, m, h, vxyz=None, u=None) -> "ParticleSet":
+        """Build from positions (3, N), masses and smoothing lengths; other fields zeroed."""
+        xyz = np.ascontiguousarray(xyz, dtype=np.float64)
+        if xyz.ndim != 2 or xyz.shape[0] != 3:
+            raise ValueError(f"positions must have shape (3, N), got {xyz.shape}")
+        p = cls(xyz.shape[1])
+        p.xyz[:] = xyz
+        p.m[:] = m
+        p.h[:] = h
+        if vxyz is not None:
+            p.vxyz[:] = vxyz
+        if u is not None:
+            p.u[:] = u
+        return p
+
+    @property
+    def n(self) -> int:
+        return self.h.shape[0]
+
+    def arrays(self):
+        """(field, array) pairs in registry order."""
+        return [(f, getattr(self, f.name)) for f in PARTICLE_FIELDS]
+
+    def reorder(self, perm: np.ndarray) -> None:
+        """Permute every array by ``perm`` (e.g. the space-filling-curve order)."""
+        for f in PARTICLE_FIELDS:
+            a = getattr(self, f.name)
+            setattr(self, f.name, np.ascontiguousarray(a[perm] if f.ncomp == 1 else a[:, perm]))
+
+    def set(self, name: str, values) -> None:
+        """Assign a registry field by name, with a clear error for an unknown name."""
+        if name not in FIELD_BY_NAME:
+            raise KeyError(f"unknown particle field {name!r}; known: {sorted(FIELD_BY_NAME)}")
+        getattr(self, name)[...] = values
+
+    def copy(self) -> "ParticleSet":
+        p = ParticleSet.__new__(ParticleSet)
+        for f in PARTICLE_FIELDS:
+            setattr(p, f.name, getattr(self, f.name).copy())
+        return p

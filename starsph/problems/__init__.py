@@ -1,0 +1,21 @@
+"""The named problems of ``starsph new``: initial conditions and the figure each one reports.
+
+Each module provides ``initial_conditions(cfg, phys) -> SimState`` (``phys`` is the
+:class:`starsph.physics.Physics` of the run) and ``report(run_dir, cfg) -> list[Path]``
+(PNG figures comparing the run with its reference solution).
+"""
+from importlib import import_module
+
+PROBLEM_MODULES = {
+    "sod": "shock_tube",
+    "sedov": "sedov",
+    "kelvin_helmholtz": "kelvin_helmholtz",
+    "uniform_box": "uniform_box",
+}
+
+
+def problem_module(name: str):
+    try:
+        return import_module(f"{__name__}.{PROBLEM_MODULES[name]}")
+    except KeyError:
+        raise ValueError(f"unknown problem {name!r}; choose one of {sorted(PROBLEM_MODULES)}") from None

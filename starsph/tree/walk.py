@@ -1,0 +1,78 @@
+"""Stackless tree walks that gather neighbour candidates for a group of particles (a leaf)."""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def interval_gap(lo_a, hi_a, lo_b, hi_b, period):
+    """Gap between intervals [lo_a, hi_a] and [lo_b, hi_b]; on a circle if period > 0."""
+    if period > 0.0:
+        d = abs(0.5 * (lo_a + hi_a) - 0.5 * (lo_b + hi_b)) % period
+        if d > 0.5 * period:
+            d = period - d
+        g = d - 0.5 * (hi_a - lo_a) - 0.5 * (hi_b - lo_b)
+    else:
+        g = max(lo_b - hi_a, lo_a - hi_b)
+    return max(g, 0.0)
+
+
+@njit(cache=True, inline="always")
+def min_image(dx, period):
+    """Minimum-image separation along one axis (period <= 0: open axis)."""
+    if period > 0.0:
+        if dx > 0.5 * period:
+            dx -= period
+        elif dx < -0.5 * period:
+            dx += period
+    return dx
+
+
+@njit(cache=True)
+def collect_candidates(leaf, radius, symmetric, radkern, start, end, right, skip, bmin, bmax,
+                       hmax, xyz, h, period, buf):
+    """Particles that may lie within ``radius`` of leaf ``leaf``'s bounding box.
+
+    With ``symmetric`` a particle j is also taken if the box lies within radkern*h_j of it
+    (the pairs of the momentum equation, where either kernel may overlap).  Returns the
+    (possibly enlarged) buffer and the number of candidates written to it.
+    """
+    lo0, lo1, lo2 = bmin[0, leaf], bmin[1, leaf], bmin[2, leaf]
+    hi0, hi1, hi2 = bmax[0, leaf], bmax[1, leaf], bmax[2, leaf]
+    p0, p1, p2 = period[0], period[1], period[2]
+    nnode = start.shape[0]
+    count = 0
+    node = 0
+    r2self = radius * radius
+    while node < nnode:
+        g0 = interval_gap(lo0, hi0, bmin[0, node], bmax[0, node], p0)
+        g1 = interval_gap(lo1, hi1, bmin[1, node], bmax[1, node], p1)
+        g2 = interval_gap(lo2, hi2, bmin[2, node], bmax[2, node], p2)
+        gap2 = g0 * g0 + g1 * g1 + g2 * g2
+        r2 = r2self
+        if symmetric:
+            rn = radkern * hmax[node]
+            r2 = max(r2, rn * rn)
+        if gap2 >= r2:
+            node = skip[node]
+            continue
+        if right[node] >= 0:
+            node += 1
+            continue
+        if count + (end[node] - start[node]) > buf.shape[0]:
+            new = np.empty(2 * buf.shape[0] + (end[node] - start[node]), np.int64)
+            new[:count] = buf[:count]
+            buf = new
+        for j in range(start[node], end[node]):
+            g0 = interval_gap(lo0, hi0, xyz[0, j], xyz[0, j], p0)
+            g1 = interval_gap(lo1, hi1, xyz[1, j], xyz[1, j], p1)
+            g2 = interval_gap(lo2, hi2, xyz[2, j], xyz[2, j], p2)
+            gap2 = g0 * g0 + g1 * g1 + g2 * g2
+            r2 = r2self
+            if symmetric:
+                rj = radkern * h[j]
+                r2 = max(r2, rj * rj)
+            if gap2 < r2:
+                buf[count] = j
+                count += 1
+        node = skip[node]
+    return buf, count

@@ -1,0 +1,74 @@
+"""Code units with G = 1 and their conversion to and from astropy Quantities.
+
+Only this module converts units. The unit system is fixed by a length and a mass; the time
+unit follows from G = 1, ``utime = sqrt(udist**3 / (G umass))`` (as in Phantom, Price et al.
+2018, PASA 35, e031, section 2.2).  Magnetic fields use mu_0 = 1 code units, so that
+``umagfd = sqrt(4 pi umass / udist) / utime`` gauss (Price & Monaghan 2004, MNRAS 348, 123).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import astropy.units as u
+
+from . import constants
+
+
+@dataclass(frozen=True)
+class CodeUnits:
+    """A code unit system: ``udist`` [cm] and ``umass`` [g]; G = 1 fixes ``utime`` [s]."""
+
+    udist: float = 1.0
+    umass: float = 1.0
+
+    def __post_init__(self):
+        for name in ("udist", "umass"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"units.{name} must be a positive finite number, got {value!r}")
+
+    @classmethod
+    def from_quantities(cls, length, mass) -> "CodeUnits":
+        """Build from astropy Quantities (or strings such as ``"1 pc"``)."""
+        return cls(udist=u.Quantity(length).to_value(u.cm), umass=u.Quantity(mass).to_value(u.g))
+
+    @property
+    def utime(self) -> float:
+        return math.sqrt(self.udist**3 / (constants.G * self.umass))
+
+    @property
+    def uvel(self) -> float:
+        return self.udist / self.utime
+
+    @property
+    def udens(self) -> float:
+        return self.umass / self.udist**3
+
+    @property
+    def uergg(self) -> float:
+        """Specific energy unit [erg/g]."""
+        return self.uvel**2
+
+    @property
+    def umagfd(self) -> float:
+        """Magnetic field unit [gauss] for mu_0 = 1 code units."""
+        return math.sqrt(4.0 * math.pi * self.umass / self.udist) / self.utime
+
+    def cgs_factor(self, dims: tuple[float, float, float]) -> float:
+        """Factor from code to cgs for a quantity of dimension L^a M^b T^c."""
+        a, b, c = dims
+        return self.udist**a * self.umass**b * self.utime**c
+
+    def to_code(self, quantity, dims: tuple[float, float, float]) -> float:
+        """Convert a Quantity (or a plain number, taken as code units) to a code-unit float."""
+        if isinstance(quantity, (int, float)):
+            return float(quantity)
+        q = u.Quantity(quantity)
+        cgs_unit = u.cm ** dims[0] * u.g ** dims[1] * u.s ** dims[2]
+        return q.to_value(cgs_unit) / self.cgs_factor(dims)
+
+    def to_quantity(self, value, dims: tuple[float, float, float]) -> u.Quantity:
+        """Attach cgs units to a code-unit value or array."""
+        cgs_unit = u.cm ** dims[0] * u.g ** dims[1] * u.s ** dims[2]
+        return (value * self.cgs_factor(dims)) * cgs_unit
