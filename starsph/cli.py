@@ -55,7 +55,10 @@ def new(problem, file, force):
         text = dump_commented_yaml(default_config(problem))
     except ConfigError as exc:
         _fail(str(exc))
-    file.write_text(text)
+    try:
+        file.write_text(text)
+    except OSError as exc:
+        _fail(f"cannot write {file}: {exc.strerror or exc}")
     click.echo(f"wrote {file}: run it with 'starsph run {file}'")
 
 

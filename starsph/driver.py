@@ -71,13 +71,13 @@ def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = 
     t_end = to_code(cfg.time.t_end, units, TIME)
     dt_out = to_code(cfg.time.resolved_dt_output, units, TIME)
     result = RunResult(out_dir)
+    existing = find_snapshots(out_dir, cfg.name) if restart_from is None else []
+    if existing:        # checked before EvFile(), which would rewrite the old run's .ev file
+        raise FileExistsError(
+            f"{out_dir} already holds snapshots of run {cfg.name!r} ({existing[-1].name}): "
+            f"continue it with 'starsph run --restart {out_dir}', or choose another --out")
     ev = EvFile(out_dir / f"{cfg.name}01.ev", EV_COLUMNS)
     if restart_from is None:
-        existing = find_snapshots(out_dir, cfg.name)
-        if existing:
-            raise FileExistsError(
-                f"{out_dir} already holds snapshots of run {cfg.name!r} ({existing[-1].name}): "
-                f"continue it with 'starsph run --restart {out_dir}', or choose another --out")
         sim = new_simulation(cfg)
         index = 0
         log.info("%s: %s, N = %d particles, %s kernel, %d Numba threads", cfg.name,
