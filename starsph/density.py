@@ -106,8 +106,12 @@ def density_pass(kid, radkern, cnorm, hfact, tol, hmax_allowed, start, end, righ
                     _sums(i, hi, buf, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out)
                     rhoh = rhoh_coef / hi ** 3
                     func = out[0] - rhoh
-                    dfunc = out[1] + 3.0 * rhoh / hi
-                    hnew = hi - func / dfunc if dfunc != 0.0 else 1.5 * hi
+                    dfunc = out[1] + 3.0 * rhoh / hi      # = 3 rhoh Omega / h
+                    if not (dfunc > 0.0):
+                        # Omega <= 0 (h far too large: sum >> rhoh): the Newton step would run
+                        # away to h -> inf; take it with Omega = 1 instead (as Phantom does)
+                        dfunc = 3.0 * rhoh / hi
+                    hnew = hi - func / dfunc
                     if not (hnew > 0.7 * hi):       # safeguard the Newton step
                         hnew = 0.7 * hi
                     elif hnew > 1.4 * hi:

@@ -48,7 +48,7 @@ PARTICLE_FIELDS: tuple[Field, ...] = (
     Field("omega", 1, "float64", (0, 0, 0), "grad-h term Omega (Price & Monaghan 2004b)", False),
     Field("pressure", 1, "float64", (-1, 1, -2), "gas pressure", False, None, "dyn cm-2", "float32"),
     Field("cs", 1, "float64", (1, 0, -1), "sound speed", False, None, "cm s-1", "float32"),
-    Field("divv", 1, "float64", (0, 0, -1), "velocity divergence", False, None, "s-1", "float32"),
+    Field("divv", 1, "float64", (0, 0, -1), "velocity divergence (predicts the next h)", True, None, "s-1"),
     Field("curlvxyz", 3, "float64", (0, 0, -1), "velocity curl", False, None, "s-1", "float32"),
 )
 

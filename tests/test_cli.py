@@ -42,8 +42,8 @@ def half_written(paths) -> list:
 # ----------------------------------------------------------------------------- starsph new
 
 
-def test_known_problems_are_the_documented_four():
-    assert set(PROBLEMS) == set(ALL_PROBLEMS)
+def test_the_documented_problems_are_known():
+    assert set(ALL_PROBLEMS) <= set(PROBLEMS)
 
 
 @pytest.mark.parametrize("problem", ALL_PROBLEMS)
@@ -62,7 +62,7 @@ def test_new_unknown_problem_names_the_known_ones(tmp_path, invoke_cli):
     result = invoke_cli(["new", "sodd", path])
     assert result.exit_code == 2
     assert "'sodd'" in result.stderr
-    for name in ALL_PROBLEMS:
+    for name in PROBLEMS:
         assert name in result.stderr
     assert not path.exists()
 

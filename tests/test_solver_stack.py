@@ -14,7 +14,7 @@ POISSON = textwrap.dedent("""
     import sys
     import numpy as np
     import petsc4py
-    petsc4py.init(sys.argv)
+    petsc4py.init([])
     from petsc4py import PETSc
     n = 200
     A = PETSc.Mat().createAIJ([n, n], nnz=3, comm=PETSc.COMM_WORLD)
@@ -64,7 +64,7 @@ def test_mpi4py_allreduce_on_two_ranks():
 
 
 def _parse(stdout):
-    fields = dict(item.split("=") for item in stdout.split())
+    fields = dict(item.split("=") for item in stdout.splitlines()[0].split())
     return int(fields["size"]), int(fields["reason"]), float(fields["err"])
 
 

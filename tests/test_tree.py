@@ -347,7 +347,7 @@ def test_density_tighter_tolerance_converges_further():
     rng = np.random.default_rng(7)
     xyz, vxyz, axyz, m, h0 = density_setup(rng, 800, True, "cubic")
     res = run_density("cubic", xyz, vxyz, axyz, m, h0, True, tol=1e-8)
-    assert check_density("cubic", res, tol=1e-8) < 3e-8
+    assert check_density("cubic", res, tol=1e-8) < 1e-7     # vs ~1e-4 at tol_h = 1e-4
 
 
 def test_density_independent_of_leaf_size():

@@ -66,7 +66,6 @@ class Simulation:
         perm, keys = morton_order(p.xyz, lo, hi)
         p.reorder(perm)
         extras = [np.ascontiguousarray(a[..., perm]) for a in extras]
-        self._ddivvdt = self._ddivvdt[perm]
         self.tree = build_tree(keys, p.xyz, p.h, p.m, self.phys.leaf_size)
         self.timers["tree"] += _time.perf_counter() - t0
         return extras
@@ -126,6 +125,7 @@ class Simulation:
         p.vxyz += half * p.axyz                       # kick
         v_half = p.vxyz.copy()
         p.xyz += dt * p.vxyz                          # drift
+        p.h *= np.exp(dt * p.divv / 3.0)              # guess: dh/dt = h div v / 3 (continuity)
         p.vxyz += half * p.axyz                       # predicted v at the new time
         if self.phys.evolve_u:
             p.u += half * p.dudt
