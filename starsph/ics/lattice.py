@@ -40,3 +40,10 @@ def lattice(kind: str, lo, hi, ncells) -> np.ndarray:
     corners = np.stack([g.ravel() for g in grids], axis=1).astype(float)
     pts = (corners[:, None, :] + basis[None, :, :]).reshape(-1, 3)
     return np.ascontiguousarray((lo + pts * cell).T)
+
+
+def cube_lattice(kind: str, box_size: float, resolution: int) -> np.ndarray:
+    """A lattice filling the cube [-L/2, L/2)^3 with about ``resolution`` particles per side."""
+    ncell = max(1, int(round(resolution / lattice_spacing_factor(kind))))
+    half = 0.5 * box_size
+    return lattice(kind, (-half,) * 3, (half,) * 3, (ncell,) * 3)

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..ics.lattice import lattice, lattice_spacing_factor
+from ..ics.lattice import lattice
 from ..particles import ParticleSet
+from ._report import pyplot, run_snapshots
 from ..state import Box, SimState
 
 
@@ -74,13 +75,11 @@ def mode_amplitude(xyz, vy, h):
 
 def report(run_dir, cfg) -> list:
     """Density map of the last snapshot and the mode amplitude against time."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
-    from ..io.snapshot import find_snapshots, load_snapshot
+    from ..io.snapshot import load_snapshot
 
-    paths = find_snapshots(run_dir, cfg.name)
+    paths = run_snapshots(run_dir, cfg)
     if not paths:
         return []
     times, amps = [], []

@@ -10,16 +10,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..ics.lattice import lattice, lattice_spacing_factor
+from ..ics.lattice import cube_lattice
 from ..particles import ParticleSet
+from ._report import last_snapshot, pyplot
 from ..state import Box, SimState
 
 
 def initial_conditions(cfg, phys) -> SimState:
     prob = cfg.problem
     half = 0.5 * prob.box_size
-    ncell = max(1, int(round(prob.resolution / lattice_spacing_factor(prob.lattice))))
-    xyz = lattice(prob.lattice, (-half,) * 3, (half,) * 3, (ncell,) * 3)
+    xyz = cube_lattice(prob.lattice, prob.box_size, prob.resolution)
     n = xyz.shape[1]
     mass = prob.rho0 * prob.box_size**3 / n
     dx = prob.box_size / n ** (1.0 / 3.0)
@@ -56,17 +56,12 @@ def shock_radius(snap, nbins=60):
 
 
 def report(run_dir, cfg) -> list:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     from ..exact import sedov
-    from ..io.snapshot import find_snapshots, load_snapshot
-
-    snaps = find_snapshots(run_dir, cfg.name)
-    if not snaps:
+    snap = last_snapshot(run_dir, cfg)
+    if snap is None:
         return []
-    snap = load_snapshot(snaps[-1])
     prob = cfg.problem
     r = np.sqrt(np.sum(snap["xyz"] ** 2, axis=1))
     rr = np.linspace(1e-3, 0.5 * prob.box_size, 500)

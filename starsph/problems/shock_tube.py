@@ -13,6 +13,7 @@ import numpy as np
 
 from ..ics.lattice import lattice, lattice_spacing_factor
 from ..particles import ParticleSet
+from ._report import last_snapshot, pyplot
 from ..state import Box, SimState
 
 
@@ -62,16 +63,11 @@ def l1_errors(snap, cfg) -> dict:
 
 def report(run_dir, cfg) -> list:
     """Density, velocity and pressure against the exact solution at the last snapshot."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
-    from ..io.snapshot import find_snapshots, load_snapshot
-
-    snaps = find_snapshots(run_dir, cfg.name)
-    if not snaps:
+    snap = last_snapshot(run_dir, cfg)
+    if snap is None:
         return []
-    snap = load_snapshot(snaps[-1])
     x = snap["xyz"][:, 0]
     quarter = 0.25 * cfg.problem.length
     sel = np.abs(x - cfg.problem.x_interface) < quarter

@@ -5,16 +5,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..ics.lattice import lattice, lattice_spacing_factor
+from ..ics.lattice import cube_lattice
 from ..particles import ParticleSet
+from ._report import last_snapshot, pyplot
 from ..state import Box, SimState
 
 
 def initial_conditions(cfg, phys) -> SimState:
     prob = cfg.problem
     half = 0.5 * prob.box_size
-    ncell = max(1, int(round(prob.resolution / lattice_spacing_factor(prob.lattice))))
-    xyz = lattice(prob.lattice, (-half,) * 3, (half,) * 3, (ncell,) * 3)
+    xyz = cube_lattice(prob.lattice, prob.box_size, prob.resolution)
     n = xyz.shape[1]
     mass = prob.rho * prob.box_size**3 / n
     p = ParticleSet.from_arrays(xyz, mass, phys.hfact * prob.box_size / n ** (1.0 / 3.0))
@@ -29,16 +29,11 @@ def initial_conditions(cfg, phys) -> SimState:
 
 def report(run_dir, cfg) -> list:
     """Density PDF of the last snapshot."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
-    from ..io.snapshot import find_snapshots, load_snapshot
-
-    snaps = find_snapshots(run_dir, cfg.name)
-    if not snaps:
+    snap = last_snapshot(run_dir, cfg)
+    if snap is None:
         return []
-    snap = load_snapshot(snaps[-1])
     fig, ax = plt.subplots(figsize=(5, 4), constrained_layout=True)
     ax.hist(np.log10(snap["rho"] / cfg.problem.rho), bins=60, histtype="step")
     ax.set_xlabel(r"$\log_{10}(\rho/\rho_0)$")
