@@ -71,8 +71,10 @@ def new(problem, file, force):
 @click.option("--restart", "restart_dir", type=click.Path(file_okay=False, path_type=Path),
               help="Continue the run in this folder from its newest valid snapshot.")
 @click.option("--threads", type=int, help="Numba threads (default: all cores).")
+@click.option("--overwrite", is_flag=True,
+              help="Replace an earlier run of the same name in the output folder.")
 @click.option("--quiet", is_flag=True, help="Only warnings and errors on the terminal.")
-def run(file, out_dir, overrides, restart_dir, threads, quiet):
+def run(file, out_dir, overrides, restart_dir, threads, overwrite, quiet):
     """Run the configuration FILE (or continue a run with --restart DIR)."""
     from .config import ConfigError, load_config
     from .integrate import SimulationError
@@ -94,6 +96,8 @@ def run(file, out_dir, overrides, restart_dir, threads, quiet):
             cfg = load_config(file, overrides)
             out = out_dir or Path(cfg.name)
             out.mkdir(parents=True, exist_ok=True)
+            if overwrite:
+                driver.remove_run(out, cfg.name)
             _setup_logging(out / f"{cfg.name}.log", quiet)
             result = driver.run(cfg, out)
     except (ConfigError, SnapshotError, FileNotFoundError, FileExistsError) as exc:

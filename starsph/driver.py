@@ -153,6 +153,16 @@ def _finish(cfg, sim, result, bar, wall0, steps0, ev):
     return result
 
 
+def remove_run(out_dir, name) -> None:
+    """Delete the snapshots, time series, log and figures of run ``name`` in ``out_dir``."""
+    out_dir = Path(out_dir)
+    for path in find_snapshots(out_dir, name):
+        path.unlink()
+    for pattern in (f"{name}01.ev", f"{name}.log", f"{name}_*.png"):
+        for path in out_dir.glob(pattern):
+            path.unlink()
+
+
 def restart(out_dir, overrides=()) -> RunResult:
     """Continue the run in ``out_dir`` from its newest valid snapshot."""
     out_dir = Path(out_dir)

@@ -226,6 +226,24 @@ def test_second_run_into_the_same_folder_refuses(sod_run, invoke_cli):
     assert after == before                                 # nothing touched, not even the .ev
 
 
+def test_overwrite_replaces_an_earlier_run(tmp_path, make_tiny_config, invoke_cli):
+    """The README's main command runs twice: --overwrite replaces the earlier run of that name."""
+    cfg = make_tiny_config("sod")
+    cfg.time.t_end, cfg.time.dt_output = 0.05, 0.05
+    path = tmp_path / "tiny.yaml"
+    path.write_text(dump_commented_yaml(cfg))
+    out = tmp_path / "out"
+    other = out / "keep_me.txt"
+    for attempt in range(2):
+        result = invoke_cli(["run", path, "--out", out, "--overwrite"])
+        assert result.exit_code == 0, result.output
+        other.write_text("not part of the run")
+    assert [p.name for p in find_snapshots(out, "sod")] == ["sod_00000.h5", "sod_00001.h5"]
+    assert other.exists()
+    times = read_ev(out / "sod01.ev")["time"]
+    assert np.all(np.diff(times) > 0)                      # one run's rows, not two
+
+
 def test_info_prints_time_count_units_and_conserved_quantities(sod_run, invoke_cli):
     _, _, out, _ = sod_run
     path = out / "sod_00004.h5"
