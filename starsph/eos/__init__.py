@@ -22,7 +22,3 @@ def eos_pass(ieos, gamma, polyk, rho, u, pressure, cs):
             pressure[i] = p
             cs[i] = np.sqrt(gamma * p / rho[i]) if p > 0.0 else 0.0
 
-
-def thermal_energy_per_mass(ieos, gamma, polyk, u):
-    """Specific thermal energy that enters the energy budget (u, or 0 for isothermal)."""
-    return np.zeros_like(u) if ieos == ISOTHERMAL else u

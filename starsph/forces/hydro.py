@@ -55,14 +55,14 @@ def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour
             du = 0.0
             vsig_max = ci
             for c in range(ncand):
-                j = cand_j = buf[c]
+                j = buf[c]
                 if j == i:
                     continue
                 dx = min_image(xi - xyz[0, j], p0)
                 dy = min_image(yi - xyz[1, j], p1)
                 dz = min_image(zi - xyz[2, j], p2)
                 r2 = dx * dx + dy * dy + dz * dz
-                hj = h[cand_j]
+                hj = h[j]
                 rlim2_j = (radkern * hj) ** 2
                 if r2 >= rlim2_i and r2 >= rlim2_j:
                     continue
