@@ -56,11 +56,12 @@ def test_mpi4py_allreduce_on_two_ranks():
             "import numpy as np\n"
             "c = MPI.COMM_WORLD\n"
             "tot = c.allreduce(np.arange(10.0)[c.rank::c.size].sum())\n"
-            "print(f'rank {c.rank}/{c.size} total {tot}')\n")
+            "seen = c.gather((c.rank, c.size, float(tot)))\n"
+            "if c.rank == 0:\n"
+            "    print(seen)\n")
     res = run_parallel(code)
     assert res.returncode == 0, res.stderr
-    lines = sorted(res.stdout.split("\n")[:-1])
-    assert lines == ["rank 0/2 total 45.0", "rank 1/2 total 45.0"]
+    assert res.stdout.strip() == "[(0, 2, 45.0), (1, 2, 45.0)]"    # one writer: no interleaving
 
 
 def _parse(stdout):
