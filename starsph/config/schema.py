@@ -658,9 +658,6 @@ class RunConfig(_Model):
                              "gravity.enabled: true")
         if self.problem.type == "cloud":
             self._check_cloud()
-        if self.sinks.enabled and self.time.individual:
-            raise ValueError("time.individual does not yet support sinks: set "
-                             "time.individual: false (global timesteps) for runs with sinks")
         if self.sinks.enabled and not self.gravity.enabled:
             raise ValueError("sinks.enabled needs gravity.enabled: true (sinks are gravitating "
                              "point masses)")

@@ -81,7 +81,6 @@ class Simulation:
             state.sinks = sinklib.SinkSet()
         if state.sinks is not None and state.sinks.n and not phys.sinks:
             raise SimulationError("the state has sink particles but sinks.enabled is false")
-        self._acc_sink_gas = np.zeros((3, 0))     # gas on sinks at the last evaluation
         self._phi_from_sinks = np.zeros(n if phys.sinks else 0)
         self._epot_sinks = 0.0
         self._rejections = {}                     # last failed creation criterion per iorig
@@ -192,8 +191,6 @@ class Simulation:
             p.axyz[:] = 0.0
         else:
             p.axyz[:, self.active] = 0.0
-        if phys.sinks:
-            self._sink_gravity(add_to_gas=True)
         t2 = _time.perf_counter()
         mhd = self._mhd_arrays()
         force_pass(self._kid, self._radkern, self._cnorm, phys.beta, phys.alpha_u,
@@ -206,6 +203,8 @@ class Simulation:
                    self._ibin(), self._ibin_neigh)
         t3 = _time.perf_counter()
         self.timers["force"] += t3 - t2
+        if phys.sinks:
+            self._sink_potential_and_timestep()
         dt = float(self._dt_particle[self._active_mask()].min())
         self.state.dt_next = min(dt, phys.dt_max)
         if not (self.state.dt_next > 0.0 and math.isfinite(self.state.dt_next)) \
@@ -230,67 +229,144 @@ class Simulation:
         self.timers["gravity"] += _time.perf_counter() - t0
 
     # -- sink particles -----------------------------------------------------------------------
-    def _sink_gravity(self, add_to_gas: bool):
-        """Sink-gas and sink-sink gravity; the gas part is added to axyz and poten."""
+    def _sink_fields(self):
+        """Sink-gas and sink-sink gravity at the current positions (direct summation)."""
         p, sinks, phys = self.state.particles, self.state.sinks, self.phys
-        if sinks.n == 0:
-            self._acc_sink_gas = np.zeros((3, 0))
-            self._phi_from_sinks = np.zeros(p.n)
-            self._epot_sinks = 0.0
-            return
         res = sinklib.sink_accelerations(sinks, p.xyz, p.m, p.h, phys.h_soft_sinksink,
                                          kernel=phys.kernel)
-        if add_to_gas:
-            p.axyz += res["acc_gas"]
-            p.poten += res["phi_gas"]
         self._phi_from_sinks = res["phi_gas"]
-        self._acc_sink_gas = res["acc_sink_gas"]
         self._epot_sinks = res["epot_sinkgas"] + res["epot_sinksink"]
+        return res
+
+    def _sink_diagnostics(self):
+        """The sinks' potential on the gas and their potential energy (for .ev and creation)."""
+        if self.state.sinks is None or self.state.sinks.n == 0:
+            self._phi_from_sinks = np.zeros(self.state.particles.n)
+            self._epot_sinks = 0.0
+            return None
+        return self._sink_fields()
+
+    def _sink_potential_and_timestep(self):
+        """Add the sinks' potential to poten and bound each active particle's step by the
+        force criterion on the sinks' pull, dt <= C_force sqrt(h/|a_sink|), so that gas close
+        to a sink is on short steps (and is tested for accretion often)."""
+        res = self._sink_diagnostics()
+        if res is None:
+            return
+        p, act = self.state.particles, self._active_mask()
+        p.poten[act] += self._phi_from_sinks[act]
+        amag = np.sqrt(np.sum(res["acc_gas"][:, act] ** 2, axis=0))
+        with np.errstate(divide="ignore"):
+            dt_sink = self.phys.c_force * np.sqrt(p.h[act] / amag)
+        self._dt_particle[act] = np.minimum(self._dt_particle[act], dt_sink)
+
+    MAX_SINK_SUBSTEPS = 100000
+
+    def _drift(self, dt: float) -> None:
+        """Drift the gas by ``dt``; with sinks, integrate the sink-gas and sink-sink gravity
+        inside the drift (an operator split of the fast external forces, as Phantom's
+        step_extern, Price et al. 2018 section 2.3.3, after Tuckerman, Berne & Martyna 1992).
+
+        Each substep tau is a kick-drift-kick of gas and sinks under their mutual gravity,
+        with the sink-sink part advanced by the 4th-order substepper; tau is bounded by
+        C_force sqrt(h/|a_sink|) over all gas, so every particle's encounter with a sink is
+        resolved whatever its own (hydrodynamic) step.  The kicks are equal and opposite
+        pair by pair, so linear and angular momentum are conserved to round-off.  Gas is
+        accreted after each substep (as in Phantom), i.e. between the opening and closing
+        half kicks of the hydrodynamic step: the accreted particle has taken its share of the
+        opening kick and the closing kick is computed without it, so accretion leaves the
+        total momentum exact.
+        """
+        p, phys = self.state.particles, self.phys
+        sinks = self.state.sinks if phys.sinks else None
+        if sinks is None or sinks.n == 0:
+            p.xyz += dt * p.vxyz
+            return
+        res = self._sink_fields()
+        done, nsub = 0.0, 0
+        while done < dt:
+            tau_max = math.inf
+            if p.n:
+                with np.errstate(divide="ignore"):
+                    h_over_a = p.h / np.sqrt(np.sum(res["acc_gas"] ** 2, axis=0))
+                tau_max = phys.c_force * math.sqrt(float(h_over_a.min()))
+            remaining = dt - done
+            # equal pieces of what is left, so the last one is not a sliver
+            tau = remaining / max(1, math.ceil(remaining / tau_max * (1.0 - 1e-12)))
+            half = 0.5 * tau
+            p.vxyz += half * res["acc_gas"]
+            sinks.vxyz += half * res["acc_sink_gas"]
+            p.xyz += tau * p.vxyz
+            sinklib.advance_sinks(sinks.xyz, sinks.vxyz, sinks.m, tau, phys.h_soft_sinksink,
+                                  order=4, kernel=phys.kernel)
+            res = self._sink_fields()
+            p.vxyz += half * res["acc_gas"]
+            sinks.vxyz += half * res["acc_sink_gas"]
+            done = dt if tau >= remaining else done + tau
+            if self._accrete():
+                p = self.state.particles
+                res = self._sink_fields()
+            nsub += 1
+            if nsub > self.MAX_SINK_SUBSTEPS:
+                raise SimulationError(
+                    f"sink-gas gravity needed more than {self.MAX_SINK_SUBSTEPS} substeps in "
+                    f"one drift at t = {self.state.time:.6g}: gas is deep inside an unsoftened "
+                    "sink; set sinks.h_soft_sinkgas > 0 or raise sinks.f_acc")
 
     def _remove_particles(self, gone: np.ndarray) -> None:
         keep = np.flatnonzero(~gone)
+        self.tree = None                               # stale: the next evaluation rebuilds it
         self.state.particles.reorder(keep)
         for name in ("_phi_from_sinks", "_zeta", "_dt_particle", "_ddivvdt", "_nneigh",
-                     "_ibin_neigh"):
+                     "_ibin_neigh", "active"):
             a = getattr(self, name)
-            if a.shape[-1] == gone.shape[0]:
+            if a is not None and a.shape[-1] == gone.shape[0]:
                 setattr(self, name, np.ascontiguousarray(a[..., keep]))
 
-    def _sink_events(self) -> None:
-        """Accretion onto existing sinks, then at most one new sink (Bate et al. 1995)."""
+    def _accrete(self) -> bool:
+        """Accrete gas onto the sinks (Bate et al. 1995); True if any particle went."""
+        p, sinks = self.state.particles, self.state.sinks
+        res = sinklib.accrete(sinks, p.xyz, p.vxyz, p.m, self.phys.f_acc)
+        if res.indices.size == 0:
+            return False
+        self._remove_particles(res.accreted)
+        return True
+
+    def _create_sink(self, eligible, v_sync) -> None:
+        """At most one new sink (Bate et al. 1995), at the start of a step.
+
+        The candidate is the densest ``eligible`` particle (one whose density, div v and
+        potential were just computed at the current positions); the criteria use the
+        velocities ``v_sync`` at the current time, and the sink takes the members' actual
+        (half-kicked) momentum, so the closing kick, computed without them, keeps the total
+        momentum exact.
+        """
         p, sinks, phys, st = self.state.particles, self.state.sinks, self.phys, self.state
-        changed = False
-        if sinks.n:
-            res = sinklib.accrete(sinks, p.xyz, p.vxyz, p.m, phys.f_acc)
-            if res.indices.size:
-                self._remove_particles(res.accreted)
-                changed = True
-        icand = sinklib.find_candidate(p.rho, phys.rho_crit, None, p.xyz, sinks, phys.r_crit)
-        if icand >= 0:
-            neigh = sinklib.neighbours_within(icand, p.xyz, phys.r_acc)
-            ok, failed, diag = sinklib.check_creation(
-                icand, neigh, p.xyz, p.vxyz, p.m, p.h, p.rho, p.divv, p.poten, sinks,
-                rho_crit=phys.rho_crit, r_acc=phys.r_acc, r_crit=phys.r_crit,
-                pressure=p.pressure, u=p.u, B=p.Bxyz if phys.mhd else None,
-                thermal=phys.sink_thermal, magnetic=phys.sink_magnetic, kernel=phys.kernel)
-            iorig = int(p.iorig[icand])
-            if ok:
-                j = sinklib.form_sink(sinks, diag["members"], p.xyz, p.vxyz, p.m, phys.r_acc,
-                                      h_soft=phys.h_soft_sinkgas, time=st.time, icand=icand)
-                gone = np.zeros(p.n, bool)
-                gone[diag["members"]] = True
-                self._remove_particles(gone)
-                changed = True
-                log.info("t = %.6g: sink %d formed from %d particles (mass %.4g) at "
-                         "rho = %.3g", st.time, int(sinks.id[j]), diag["n_members"],
-                         sinks.m[j], diag["rho"])
-            elif self._rejections.get(iorig) != failed:
-                self._rejections[iorig] = failed
-                log.info("t = %.6g: sink candidate iorig %d (rho %.3g) rejected: %s "
-                         "(alpha_th %.3g, beta_rot %.3g, E_tot %.3g)", st.time, iorig,
-                         diag["rho"], failed, diag["alpha_th"], diag["beta_rot"], diag["E_tot"])
-        if changed:
-            self._sink_gravity(add_to_gas=False)
+        icand = sinklib.find_candidate(p.rho, phys.rho_crit, eligible, p.xyz, sinks,
+                                       phys.r_crit)
+        if icand < 0:
+            return
+        neigh = sinklib.neighbours_within(icand, p.xyz, phys.r_acc)
+        ok, failed, diag = sinklib.check_creation(
+            icand, neigh, p.xyz, v_sync, p.m, p.h, p.rho, p.divv, p.poten, sinks,
+            rho_crit=phys.rho_crit, r_acc=phys.r_acc, r_crit=phys.r_crit,
+            pressure=p.pressure, u=p.u, B=p.Bxyz if phys.mhd else None,
+            thermal=phys.sink_thermal, magnetic=phys.sink_magnetic, kernel=phys.kernel)
+        iorig = int(p.iorig[icand])
+        if ok:
+            j = sinklib.form_sink(sinks, diag["members"], p.xyz, p.vxyz, p.m, phys.r_acc,
+                                  h_soft=phys.h_soft_sinkgas, time=st.time, icand=icand)
+            gone = np.zeros(p.n, bool)
+            gone[diag["members"]] = True
+            self._remove_particles(gone)
+            log.info("t = %.6g: sink %d formed from %d particles (mass %.4g) at "
+                     "rho = %.3g", st.time, int(sinks.id[j]), diag["n_members"],
+                     sinks.m[j], diag["rho"])
+        elif self._rejections.get(iorig) != failed:
+            self._rejections[iorig] = failed
+            log.info("t = %.6g: sink candidate iorig %d (rho %.3g) rejected: %s "
+                     "(alpha_th %.3g, beta_rot %.3g, E_tot %.3g)", st.time, iorig,
+                     diag["rho"], failed, diag["alpha_th"], diag["beta_rot"], diag["E_tot"])
 
     def _bad_timestep_message(self) -> str:
         """Which particles set a collapsed timestep, and whether force or Courant did."""
@@ -312,7 +388,7 @@ class Simulation:
     def initialise(self):
         """Derivatives at the initial time (skipped for a restart: they are in the snapshot)."""
         if self.state.dt_next != 0.0 and self.phys.sinks:
-            self._sink_gravity(add_to_gas=False)          # the sinks' next half kick
+            self._sink_diagnostics()                       # for the .ev file of a restart
         if self.state.dt_next == 0.0:
             p = self.state.particles
             if self.phys.mhd and not np.any(p.Bevol):
@@ -328,12 +404,12 @@ class Simulation:
         sinks = self.state.sinks if self.phys.sinks else None
         half = 0.5 * dt
         p.vxyz += half * p.axyz                       # kick
-        if sinks is not None and sinks.n:
-            sinks.vxyz += half * self._acc_sink_gas
-            sinklib.advance_sinks(sinks.xyz, sinks.vxyz, sinks.m, dt, self.phys.h_soft_sinksink,
-                                  order=4, kernel=self.phys.kernel)
+        if sinks is not None:
+            self._create_sink(None, p.vxyz - half * p.axyz)
+            p = self.state.particles
+        self._drift(dt)                               # drift (with the sinks' gravity)
+        p = self.state.particles
         v_half = p.vxyz.copy()
-        p.xyz += dt * p.vxyz                          # drift
         p.h *= np.exp(dt * p.divv / 3.0)              # guess: dh/dt = h div v / 3 (continuity)
         p.vxyz += half * p.axyz                       # predicted v at the new time
         if self.phys.evolve_u:
@@ -358,12 +434,10 @@ class Simulation:
         if self.phys.mhd:
             p.Bevol[:] = mhd_half[0] + half * p.dBevoldt
             p.psi[:] = mhd_half[1] + half * p.dpsidt
-        if sinks is not None and sinks.n:
-            sinks.vxyz += half * self._acc_sink_gas
         self.state.time += dt
         self.state.step += 1
         if sinks is not None:
-            self._sink_events()
+            self._sink_diagnostics()
         self.timers["other"] += _time.perf_counter() - t1
 
     # -- individual (block) timesteps ---------------------------------------------------------
@@ -432,6 +506,17 @@ class Simulation:
         p.tick1[idx] = new_end
         p.ibin[idx] = np.minimum(req[idx], nb)
 
+    def _lead(self, tick):
+        """Time from each step's middle to ``tick``: a rate times it predicts a variable that
+        took its opening half kick, e.g. v(t) = v_stored + a (t - t_mid)."""
+        p = self.state.particles
+        return (tick - 0.5 * (p.tick0 + p.tick1)).astype(np.float64) * self._tick_dt
+
+    def _synchronised_velocities(self, tick):
+        """Velocities at ``tick`` (any particle, whether its step starts there or runs on)."""
+        p = self.state.particles
+        return p.vxyz + p.axyz * self._lead(tick)
+
     def advance_block(self, dt_block: float) -> int:
         """Advance by ``dt_block`` with individual power-of-two timesteps; returns substeps.
 
@@ -443,9 +528,6 @@ class Simulation:
         waking particles on long steps.  All particles are synchronised at the block's end.
         """
         p, phys = self.state.particles, self.phys
-        if phys.sinks:
-            raise SimulationError("individual timesteps do not yet support sinks: set "
-                                  "time.individual: false")
         if "individual" not in p.features:
             p.add_feature("individual")
         if not np.any(p.dt):
@@ -466,16 +548,24 @@ class Simulation:
             self._start_steps(slow, np.int64(0))
         tick = np.int64(0)
         nsub = 0
+        fresh = everyone                     # particles whose derivatives are of this time
         while tick < nt:
             t0 = _time.perf_counter()
+            if phys.sinks:
+                self._create_sink(fresh, self._synchronised_velocities(tick))
             p = self.state.particles
             tnext = p.tick1.min()
             dt_sub = float(tnext - tick) * self._tick_dt
-            p.xyz += dt_sub * p.vxyz                               # drift everyone
+            self._drift(dt_sub)                                    # drift everyone
+            p = self.state.particles
             p.h *= np.exp(dt_sub * p.divv / 3.0)
             active = p.tick1 == tnext
-            length = (p.tick1 - p.tick0).astype(np.float64)
-            lead = ((tnext - p.tick0).astype(np.float64) / length - 0.5) * length * self._tick_dt
+            tick = tnext
+            self.state.time = t_start + float(tnext) * self._tick_dt
+            if not np.any(active):              # all of them were accreted during the drift
+                fresh = active
+                continue
+            lead = self._lead(tnext)
             extras = [p.vxyz.copy()]
             p.vxyz += p.axyz * lead                                # predicted to t(tnext)
             if phys.evolve_u:
@@ -489,7 +579,6 @@ class Simulation:
             self.updates += int(np.count_nonzero(active))
             inactive = ~active
             p.rho[inactive] = p.m[inactive] * (phys.hfact / p.h[inactive]) ** 3
-            self.state.time = t_start + float(tnext) * self._tick_dt
             self.timers["other"] += _time.perf_counter() - t0
             extras = self._order(extras)
             self._density()
@@ -507,11 +596,11 @@ class Simulation:
             self._kick(active, 0.5 * (p.tick1[active] - p.tick0[active]).astype(np.float64)
                        * self._tick_dt)                           # closing half kick
             p.dt[active] = np.minimum(self._dt_particle[active], phys.dt_max)
-            tick = tnext
             if tick < nt:
                 floor = self._ibin_neigh[active].astype(np.int64) - MAX_BIN_GAP
                 self._start_steps(active, tick, np.minimum(floor, self.NBIN))
                 self._wake(active, tick)
+            fresh = active
             self.state.step += 1
             nsub += 1
             self.timers["other"] += _time.perf_counter() - t1
