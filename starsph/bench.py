@@ -1,7 +1,7 @@
 """Throughput benchmark: particle-updates per second, split by phase (tree, density, force, rest).
 
-Global timesteps, so updates = N x steps (``cloud``: the self-gravitating MHD collapse, from its
-initial state, with mass-to-flux ratio 5); the wall time excludes compilation and the initial
+Global timesteps, so updates = N x steps (``cloud``: the default self-gravitating MHD collapse,
+mass-to-flux ratio 5, cloud and medium, from its initial state); the wall time excludes compilation and the initial
 derivative evaluation, as Phantom's own per-dump timers do (reference/phantom.md section 2.1).
 """
 from __future__ import annotations
@@ -24,10 +24,6 @@ def benchmark(problem: str = "sedov", n: int = 100_000, steps: int = 10, threads
         update = {"resolution": int(round(_resolution(cfg.problem, n)))}
     cfg = cfg.model_copy(update={"problem": cfg.problem.model_copy(update=update)})
     cfg.kernel.name = kernel
-    if problem == "cloud":                               # the campaign's physics: MHD on too
-        cfg = cfg.model_copy(update={"mhd": cfg.mhd.model_copy(update={"enabled": True}),
-                                     "problem": cfg.problem.model_copy(
-                                         update={"mass_to_flux": 5.0})})
     set_threads(threads)
     sim = new_simulation(cfg)
     sim.initialise()

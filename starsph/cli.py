@@ -45,10 +45,12 @@ def main():
 @click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--force", is_flag=True, help="Overwrite FILE if it exists.")
 def new(problem, file, force):
-    """Write a complete, commented YAML configuration for PROBLEM to FILE."""
-    from .config import PROBLEMS, ConfigError, default_config, dump_commented_yaml
-    if problem not in PROBLEMS:
-        _fail(f"unknown problem {problem!r}; choose one of: {', '.join(PROBLEMS)}")
+    """Write a complete, commented YAML configuration for PROBLEM (or a named set-up such as
+    boss_bodenheimer) to FILE."""
+    from .config import PROBLEMS, SETUPS, ConfigError, default_config, dump_commented_yaml
+    if problem not in PROBLEMS and problem not in SETUPS:
+        _fail(f"unknown problem {problem!r}; choose one of: {', '.join(PROBLEMS)}, "
+              f"or a set-up: {', '.join(SETUPS)}")
     if file.exists() and not force:
         _fail(f"{file} exists; use --force to overwrite it")
     try:

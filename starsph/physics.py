@@ -65,6 +65,8 @@ class Physics:
     h_soft_sinksink: float = 0.0
     sink_thermal: str = "virial"
     sink_magnetic: bool = False
+    merge_radius: float = 0.0                 # 0: sinks never merge
+    merge_radius_uncond: float = 0.0
 
     @property
     def mhd_par(self) -> np.ndarray:
@@ -120,7 +122,7 @@ class Physics:
         max_err = cfg.numerics.max_energy_error
         eos_kwargs = {}
         if ieos == BAROTROPIC:
-            table = cfg.eos.barotropic_table(units)
+            table = cfg.barotropic_table()
             eos_kwargs = dict(baro_breaks=tuple(table.rho_breaks), baro_gammas=tuple(table.gammas),
                               baro_Ks=tuple(table.Ks), baro_form=int(table.form_id), mu=table.mu,
                               polyk=table.cs0**2)
@@ -134,7 +136,11 @@ class Physics:
                 r_crit=2.0 * r_acc if sc.r_crit is None else to_code(sc.r_crit, units, LENGTH),
                 f_acc=sc.f_acc, h_soft_sinkgas=to_code(sc.h_soft_sinkgas, units, LENGTH),
                 h_soft_sinksink=to_code(sc.h_soft_sinksink, units, LENGTH),
-                sink_thermal=sc.thermal_term, sink_magnetic=sc.magnetic_support)
+                sink_thermal=sc.thermal_term, sink_magnetic=sc.magnetic_support,
+                merge_radius=(0.0 if sc.merge_radius is None
+                              else to_code(sc.merge_radius, units, LENGTH)),
+                merge_radius_uncond=(0.0 if sc.merge_radius_unconditional is None
+                                     else to_code(sc.merge_radius_unconditional, units, LENGTH)))
         return cls(**mhd_kwargs, **eos_kwargs, **sink_kwargs, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
                    kernel=cfg.kernel.name, hfact=cfg.kernel.resolved_hfact, ieos=ieos,
                    gamma=cfg.eos.gamma if ieos == ADIABATIC else 1.0,

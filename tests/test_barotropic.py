@@ -246,3 +246,37 @@ def test_invalid_presets_and_temperatures():
 
 def test_form_constants_are_distinct():
     assert len({PIECEWISE, SMOOTH_SUM, SMOOTH_SQRT}) == 3
+
+
+# ------------------------------------------------------------------------------------------
+# warm medium (Phantom's rhocrit0 / polyk2 branch, here joined by a pressure plateau)
+# ------------------------------------------------------------------------------------------
+def test_warm_medium_is_in_pressure_equilibrium_with_the_cold_gas():
+    """A 300 K medium below 1e-20 g/cm3 and the 10 K gas at 3e-19 g/cm3 have one pressure;
+    P is continuous and non-decreasing, T is 300 K in the medium and 10 K in the cold gas."""
+    t = BarotropicTable.from_temperature(10.0, [1e-14 / UNITS.udens], [1.4], mu=2.46,
+                                         units=UNITS, warm=(300.0, 1e-20 / UNITS.udens))
+    cs_w, rho_w, rho_cold = t.warm
+    assert rho_cold * UNITS.udens == pytest.approx(3e-19, rel=1e-12)      # 1e-20 x 300/10
+    rho = np.geomspace(1e-22, 1e-15, 400)
+    p, c = cgs_eval(t, rho)
+    assert np.all(np.diff(p) >= 0.0)
+    p_eq = cs_iso_cgs(300.0, 2.46) ** 2 * 1e-20
+    assert cgs_eval(t, [1e-20])[0][0] == pytest.approx(p_eq, rel=1e-12)
+    assert cgs_eval(t, [3e-19])[0][0] == pytest.approx(p_eq, rel=1e-12)
+    plateau = (rho > 1e-20) & (rho < 3e-19)
+    assert np.allclose(p[plateau], p_eq, rtol=1e-12)
+    assert np.allclose(c[plateau], np.sqrt(p_eq / rho[plateau]), rtol=1e-12)   # sqrt(P/rho)
+    temps = t.temperature(np.array([1e-21, 1e-17]) / UNITS.udens)
+    assert temps == pytest.approx([300.0, 10.0], rel=1e-12)
+    assert t.sound_speed(np.array([1e-21 / UNITS.udens]))[0] * UNITS.uvel == pytest.approx(
+        cs_iso_cgs(300.0, 2.46), rel=1e-12)
+
+
+def test_warm_medium_errors():
+    with pytest.raises(ValueError, match="exceed the cold"):
+        BarotropicTable.from_temperature(10.0, [1e-14 / UNITS.udens], [1.4], mu=2.46,
+                                         units=UNITS, warm=(5.0, 1e-20 / UNITS.udens))
+    with pytest.raises(ValueError, match="first transition"):
+        BarotropicTable.from_temperature(10.0, [1e-14 / UNITS.udens], [1.4], mu=2.46,
+                                         units=UNITS, warm=(1e4, 1e-16 / UNITS.udens))

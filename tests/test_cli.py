@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from starsph.config import PROBLEMS, default_config, dump_commented_yaml, load_config
+from starsph.config import PROBLEMS, SETUPS, default_config, dump_commented_yaml, load_config
 from starsph.io.evfile import read_ev
 from starsph.io.snapshot import find_snapshots, read_snapshot, snapshot_path, write_snapshot
 
@@ -46,7 +46,7 @@ def test_the_documented_problems_are_known():
     assert set(ALL_PROBLEMS) <= set(PROBLEMS)
 
 
-@pytest.mark.parametrize("problem", ALL_PROBLEMS)
+@pytest.mark.parametrize("problem", ALL_PROBLEMS + ("evrard", "cloud") + tuple(SETUPS))
 def test_new_writes_a_config_that_loads(problem, tmp_path, invoke_cli):
     path = tmp_path / f"{problem}.yaml"
     result = invoke_cli(["new", problem, path])

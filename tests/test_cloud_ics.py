@@ -194,14 +194,16 @@ def test_sphere_in_box_density_contrast():
     for placement in ("random", "lattice"):
         s = sphere_in_box(n, R, M, density_contrast=30.0, placement=placement, seed=2)
         assert s.in_sphere.sum() == n
-        assert np.all(np.abs(s.xyz[:, ~s.in_sphere]) <= 2.0 * R)           # box side 4 R
+        # box side 4 R (a lattice's rounded to whole cells: within half a cell)
+        assert s.box_side == pytest.approx(4.0 * R, rel=0 if placement == "random" else 0.05)
+        assert np.all(np.abs(s.xyz[:, ~s.in_sphere]) <= 0.5 * s.box_side)
         r_med = np.sqrt(np.sum(s.xyz[:, ~s.in_sphere] ** 2, axis=0))
         assert r_med.min() > R
-        vol_med = (4 * R) ** 3 - 4.0 / 3.0 * math.pi * R**3
+        vol_med = s.box_side ** 3 - 4.0 / 3.0 * math.pi * R**3
         rho_med = s.m[~s.in_sphere].sum() / vol_med
         assert s.rho_medium == pytest.approx(s.rho_sphere / 30.0, rel=1e-14)
         assert rho_med == pytest.approx(s.rho_sphere / 30.0, rel=0.005 if placement == "random"
-                                        else 0.05)
+                                        else 0.01)
         assert np.all(s.m == s.m[0])
 
 
@@ -276,3 +278,68 @@ def test_mass_to_flux_limits_and_errors():
     for bad in (0.0, -3.0, float("nan"), "strong"):
         with pytest.raises(ValueError, match="mass_to_flux"):
             uniform_field_from_mass_to_flux(1.0, 1.0, bad)
+
+
+# -- rotation and the m = 2 perturbation (Boss & Bodenheimer 1979) -----------------------------
+@pytest.mark.parametrize("m, amplitude", [(2, 0.1), (2, 0.5), (3, 0.3)])
+def test_azimuthal_perturbation_gives_the_cosine_density(m, amplitude):
+    """A uniform sample moved by the exact inverse of the azimuthal mass profile has density
+    1 + A cos(m phi): its Fourier moments are <cos m phi> = A/2, <sin m phi> = 0 and no other
+    low mode, within the sampling noise (sqrt(1/2N)); radii and z are untouched."""
+    from starsph.problems.cloud import azimuthal_perturbation
+    rng = np.random.default_rng(3)
+    xyz = rng.uniform(-1, 1, (3, 400_000))
+    xyz = xyz[:, np.sum(xyz**2, axis=0) < 1]               # a uniform ball: phi uniform
+    n = xyz.shape[1]
+    out = azimuthal_perturbation(xyz, m, amplitude)
+    phi = np.arctan2(out[1], out[0])
+    noise = 4 * math.sqrt(0.5 / n)
+    assert np.mean(np.cos(m * phi)) == pytest.approx(amplitude / 2, abs=noise)
+    assert abs(np.mean(np.sin(m * phi))) < noise
+    for k in range(1, 2 * m + 2):
+        if k != m:
+            assert abs(np.mean(np.cos(k * phi))) < noise, k
+    np.testing.assert_allclose(np.hypot(out[0], out[1]), np.hypot(xyz[0], xyz[1]), rtol=1e-14)
+    assert np.array_equal(out[2], xyz[2])
+
+
+def _cloud(*overrides):
+    from starsph import driver
+    from starsph.config import config_from_text, default_config, resolved_yaml
+    cfg = config_from_text(resolved_yaml(default_config("cloud")), overrides=(
+        "problem.n=3000", "problem.turbulence=null", "mhd.enabled=false",
+        "problem.mass_to_flux=null", "problem.medium=null", *overrides))
+    return cfg, driver.new_simulation(cfg).state
+
+
+def test_rotation_from_beta_and_from_angular_velocity():
+    """beta = E_rot/|E_grav| (Bate & Burkert 1997: 0.16) gives Omega^2 = 3 beta G M/R^3, and
+    the particles' rotational energy over -3GM^2/5R is beta to the lattice's accuracy; an
+    angular velocity in rad/s arrives unchanged."""
+    cfg, st = _cloud("problem.rotation.beta=0.16")
+    p, units = st.particles, st.units
+    mass = p.m.sum()
+    radius = 0.05 * PC / units.udist
+    erot = 0.5 * np.sum(p.m * np.sum(p.vxyz**2, axis=0))
+    assert erot / (0.6 * mass**2 / radius) == pytest.approx(0.16, rel=0.03)
+    omega = p.vxyz[1] / np.where(p.xyz[0] != 0, p.xyz[0], np.inf)
+    big = np.abs(p.xyz[0]) > 0.3 * radius
+    np.testing.assert_allclose(omega[big], math.sqrt(3 * 0.16 * mass / radius**3), rtol=1e-12)
+    np.testing.assert_allclose(p.vxyz[2], 0.0)
+    cfg, st = _cloud("problem.rotation.angular_velocity=1.6e-12 rad/s")
+    p = st.particles
+    omega_code = 1.6e-12 * st.units.utime
+    big = np.abs(p.xyz[0]) > 0.3 * radius
+    np.testing.assert_allclose(p.vxyz[1][big] / p.xyz[0][big], omega_code, rtol=1e-12)
+
+
+@pytest.mark.parametrize("override, message", [
+    (("problem.rotation.beta=0.1", "problem.rotation.angular_velocity=1e-12 rad/s"),
+     "exactly one of rotation.angular_velocity and rotation.beta"),
+    (("problem.rotation.angular_velocity=1e-12 km/s",), "angular velocity"),
+    (("problem.perturbation.amplitude=1.2",), "amplitude"),
+])
+def test_rotation_and_perturbation_errors(override, message):
+    from starsph.config import ConfigError
+    with pytest.raises(ConfigError, match=message):
+        _cloud(*override)

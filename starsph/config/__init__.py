@@ -4,19 +4,21 @@
 >>> units = cfg.units.code_units()
 >>> t_end = to_code(cfg.time.t_end, units, TIME)
 """
-from .quantity import (DENSITY, ENERGY, LENGTH, MASS, PRESSURE, SPECIFIC_ENERGY, TEMPERATURE,
-                       TIME, VELOCITY, QuantityType, parse_quantity, to_code)
+from .quantity import (DENSITY, ENERGY, FREQUENCY, LENGTH, MASS, PRESSURE, SPECIFIC_ENERGY,
+                       TEMPERATURE, TIME, VELOCITY, QuantityType, parse_quantity, to_code)
 from .schema import (KERNEL_HFACT, PROBLEM_CLASSES, PROBLEM_DEFAULTS, PROBLEMS,
                      ConductivityConfig, EosConfig, KelvinHelmholtzProblem, KernelConfig,
-                     NumericsConfig, OutputConfig, RunConfig, SedovProblem, SodProblem, State,
+                     NumericsConfig, OutputConfig, RunConfig, SETUPS, SedovProblem, SodProblem,
+                     State,
                      TimeConfig, UniformBoxProblem, UnitsConfig, ViscosityConfig, default_config)
 from .yamlio import (ConfigError, apply_override, config_from_text, dump_commented_yaml,
                      load_config, resolved_yaml)
 
 __all__ = [
     "LENGTH", "MASS", "TIME", "VELOCITY", "DENSITY", "SPECIFIC_ENERGY", "PRESSURE", "ENERGY",
-    "TEMPERATURE", "QuantityType", "parse_quantity", "to_code",
-    "KERNEL_HFACT", "PROBLEM_CLASSES", "PROBLEM_DEFAULTS", "PROBLEMS", "RunConfig", "UnitsConfig",
+    "FREQUENCY", "TEMPERATURE", "QuantityType", "parse_quantity", "to_code",
+    "KERNEL_HFACT", "PROBLEM_CLASSES", "PROBLEM_DEFAULTS", "PROBLEMS", "SETUPS", "RunConfig",
+    "UnitsConfig",
     "KernelConfig", "EosConfig", "ViscosityConfig", "ConductivityConfig", "TimeConfig",
     "NumericsConfig", "OutputConfig", "State", "SodProblem", "SedovProblem",
     "KelvinHelmholtzProblem", "UniformBoxProblem", "default_config",

@@ -20,6 +20,7 @@ from pydantic_core import PydanticCustomError
 LENGTH = (1, 0, 0)
 MASS = (0, 1, 0)
 TIME = (0, 0, 1)
+FREQUENCY = (0, 0, -1)
 VELOCITY = (1, 0, -1)
 DENSITY = (-3, 1, 0)
 SPECIFIC_ENERGY = (2, 0, -2)
@@ -33,6 +34,7 @@ _KINDS = {
     LENGTH: ("length", "0.1 pc"),
     MASS: ("mass", "50 Msun"),
     TIME: ("time", "1 Myr"),
+    FREQUENCY: ("angular velocity", "7.2e-13 rad/s"),
     VELOCITY: ("velocity", "0.2 km/s"),
     DENSITY: ("density", "1e-19 g/cm3"),
     SPECIFIC_ENERGY: ("specific energy", "1e12 erg/g"),
@@ -93,6 +95,10 @@ def parse_quantity(value, dims, positive: bool = False):
             raise ValueError(f"{expected}, not an array")
         if value.unit == u.dimensionless_unscaled:
             value = float(value.value)
+        elif (not value.unit.is_equivalent(cgs_unit(dims))
+              and value.unit.is_equivalent(cgs_unit(dims), u.dimensionless_angles())):
+            value = value.to(cgs_unit(dims), u.dimensionless_angles())   # rad/s -> 1/s
+            number = float(value.value)
         elif not value.unit.is_equivalent(cgs_unit(dims)):
             raise ValueError(f"{expected}, not a {value.unit.physical_type}")
         else:

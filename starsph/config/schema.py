@@ -14,7 +14,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..units import CodeUnits
-from .quantity import (DENSITY, LENGTH, MAGNETIC, MASS, TEMPERATURE, TIME, VELOCITY,
+from .quantity import (DENSITY, FREQUENCY, LENGTH, MAGNETIC, MASS, TEMPERATURE, TIME, VELOCITY,
                        QuantityType, to_code)
 
 PositiveLength = QuantityType(LENGTH, positive=True)
@@ -23,6 +23,7 @@ PositiveTime = QuantityType(TIME, positive=True)
 PositiveVelocity = QuantityType(VELOCITY, positive=True)
 MagneticStrength = QuantityType(MAGNETIC)
 PositiveTemperature = QuantityType(TEMPERATURE, positive=True)
+PositiveFrequency = QuantityType(FREQUENCY, positive=True)
 Density = QuantityType(DENSITY, positive=True)
 
 KERNEL_HFACT = {"cubic": 1.2, "quintic": 1.0, "wendland_c4": 1.5}
@@ -253,6 +254,43 @@ class TurbulenceConfig(_Model):
         return self
 
 
+class RotationConfig(_Model):
+    """Solid-body rotation of the cloud about z, by angular velocity or by
+    beta = E_rot/|E_grav| = Omega^2 R^3/(3 G M) (Bate & Burkert 1997: 0.16)."""
+
+    angular_velocity: Optional[PositiveFrequency] = Field(None, description=(
+        "Omega, e.g. '7.2e-13 rad/s' (Bate & Burkert 1997); give this or beta"))
+    beta: Optional[float] = Field(None, gt=0, description=(
+        "E_rot/|E_grav| of the uniform sphere; give this or angular_velocity"))
+
+    @model_validator(mode="after")
+    def _one_way(self):
+        if (self.angular_velocity is None) == (self.beta is None):
+            raise ValueError("give exactly one of rotation.angular_velocity and rotation.beta")
+        return self
+
+
+class PerturbationConfig(_Model):
+    """An azimuthal density perturbation rho = rho_0 [1 + A cos(m phi)] (Boss & Bodenheimer
+    1979; Bate & Burkert 1997: m = 2, A = 0.1), made by moving particles in azimuth."""
+
+    m: int = Field(2, ge=1, description="Azimuthal mode number")
+    amplitude: float = Field(0.1, gt=0, lt=1, description="A, the relative amplitude")
+
+
+class MediumConfig(_Model):
+    """A low-density medium around the cloud in a periodic cube (Price & Bate 2007, 2008;
+    Phantom's ``setup_sphereinbox``): it holds the field lines that leave the cloud, so a
+    magnetised cloud has no free surface.  Gas pressure is in equilibrium with the cloud
+    (a warm branch of the barotropic EOS, or a higher u for the adiabatic EOS); gravity is
+    isolated (no periodic images), the box wraps the gas."""
+
+    density_contrast: float = Field(30.0, gt=1, description=(
+        "Cloud density over medium density (30 in Price & Bate 2007)"))
+    box_side: float = Field(4.0, gt=2, description=(
+        "Side of the periodic cube in cloud radii (Phantom's lbox; > 2 contains the cloud)"))
+
+
 class CloudProblem(_Model):
     """A uniform, turbulent, optionally magnetised sphere (Price & Bate 2008; Bate et al. 2003).
 
@@ -274,6 +312,13 @@ class CloudProblem(_Model):
         "null = no field (mu = infinity); needs mhd.enabled"))
     field_direction: tuple[float, float, float] = Field((0.0, 0.0, 1.0), description=(
         "Direction of the uniform initial field"))
+    rotation: Optional[RotationConfig] = Field(None, description=(
+        "Solid-body rotation about z; null = none"))
+    perturbation: Optional[PerturbationConfig] = Field(None, description=(
+        "Azimuthal density perturbation (the Boss & Bodenheimer test); null = none"))
+    medium: Optional[MediumConfig] = Field(None, description=(
+        "Low-density medium in a periodic cube around the cloud (needed with a magnetic "
+        "field, which otherwise ends at a free surface); null = vacuum"))
 
     @model_validator(mode="after")
     def _check(self):
@@ -376,6 +421,14 @@ class KernelConfig(_Model):
         return KERNEL_HFACT[self.name] if self.hfact is None else self.hfact
 
 
+class WarmMediumConfig(_Model):
+    """Gas below ``density`` is isothermal at ``temperature``; a pressure plateau joins it to
+    the cold isothermal gas at density x temperature / T_cold (eos/barotropic.py)."""
+
+    density: Density = Field(description="Density below which the gas is warm")
+    temperature: PositiveTemperature = Field(description="Temperature of the warm gas")
+
+
 class EosConfig(_Model):
     type: Literal["adiabatic", "isothermal", "barotropic"] = Field("adiabatic", description=(
         "Equation of state: adiabatic (evolves u), isothermal (c_s fixed) or barotropic "
@@ -397,10 +450,15 @@ class EosConfig(_Model):
         "Barotropic: transition densities (increasing), replacing the preset's; with gammas"))
     gammas: Optional[list[float]] = Field(None, description=(
         "Barotropic: exponent above each transition density, replacing the preset's"))
+    warm_medium: Optional[WarmMediumConfig] = Field(None, description=(
+        "Barotropic: a warm low-density branch in pressure equilibrium with the cold gas "
+        "(Phantom's rhocrit0/polyk2); null = none, or for a cloud in problem.medium: its "
+        "density, at the cloud's temperature times the density contrast"))
 
     @model_validator(mode="after")
     def _check(self):
-        barotropic_keys = [k for k in ("temperature", "mu", "rho_breaks", "gammas")
+        barotropic_keys = [k for k in ("temperature", "mu", "rho_breaks", "gammas",
+                                       "warm_medium")
                            if getattr(self, k) is not None]
         if self.type != "barotropic" and barotropic_keys:
             raise ValueError(f"eos.{barotropic_keys[0]} is only used when eos.type is "
@@ -421,8 +479,10 @@ class EosConfig(_Model):
             raise ValueError("eos.rho_breaks and eos.gammas go together: give both or neither")
         return self
 
-    def barotropic_table(self, units: CodeUnits):
-        """The :class:`starsph.eos.barotropic.BarotropicTable` of this section, in ``units``."""
+    def barotropic_table(self, units: CodeUnits, warm_default=None):
+        """The :class:`starsph.eos.barotropic.BarotropicTable` of this section, in ``units``;
+        ``warm_default`` (T in K, rho in code units) is the warm branch used when
+        ``warm_medium`` is not given."""
         from ..eos.barotropic import PRESETS, BarotropicTable
         preset = PRESETS[self.preset]
         temperature = preset["temperature"] if self.temperature is None else self.temperature
@@ -435,10 +495,14 @@ class EosConfig(_Model):
         else:
             breaks = [to_code(b, units, DENSITY) for b in self.rho_breaks]
             gammas = self.gammas
+        warm = warm_default
+        if self.warm_medium is not None:
+            warm = (float(self.warm_medium.temperature.to_value(u.K)),
+                    to_code(self.warm_medium.density, units, DENSITY))
         try:
             return BarotropicTable.from_temperature(temperature, breaks, gammas, mu=mu,
                                                     units=units, form=preset["form"],
-                                                    name=self.preset)
+                                                    name=self.preset, warm=warm)
         except ValueError as exc:
             raise ValueError(str(exc).replace("barotropic EOS: ", "eos.")) from None
 
@@ -556,7 +620,7 @@ def _changed_keys(values: dict, default: dict, prefix: str) -> list[str]:
 class GravityConfig(_Model):
     enabled: bool = Field(False, description=(
         "Self-gravity: tree walk with kernel-softened forces and the grad-softening term "
-        "(Price & Monaghan 2007); open boundaries only"))
+        "(Price & Monaghan 2007); isolated (a cloud's periodic medium box included)"))
     theta: float = Field(0.5, gt=0, le=1, description="Tree opening angle")
 
 
@@ -583,6 +647,12 @@ class SinksConfig(_Model):
     magnetic_support: bool = Field(False, description=(
         "Count the magnetic energy in the creation virial test (against over-fragmentation in "
         "MHD runs, Phantom issue #701)"))
+    merge_radius: Optional[PositiveLength] = Field(None, description=(
+        "Merge two sinks closer than this that are gravitationally bound (Phantom's "
+        "r_merge_cond); null = never merge"))
+    merge_radius_unconditional: Optional[PositiveLength] = Field(None, description=(
+        "Merge two sinks closer than this whether bound or not (Phantom's r_merge_uncond; "
+        "at most merge_radius); null = none"))
 
     @model_validator(mode="after")
     def _nonnegative(self):
@@ -591,6 +661,11 @@ class SinksConfig(_Model):
             number = float(value.value) if isinstance(value, u.Quantity) else float(value)
             if number < 0:
                 raise ValueError(f"sinks.{key} must be >= 0 (got {value})")
+        if self.merge_radius_unconditional is not None:
+            if self.merge_radius is None or \
+                    u.Quantity(self.merge_radius_unconditional) > u.Quantity(self.merge_radius):
+                raise ValueError("sinks.merge_radius_unconditional must not exceed "
+                                 "sinks.merge_radius (set merge_radius too)")
         return self
 
 
@@ -624,6 +699,8 @@ class RunConfig(_Model):
         if prob.mass_to_flux is not None and not self.mhd.enabled:
             raise ValueError("problem.mass_to_flux is set but mhd.enabled is false: set "
                              "mhd.enabled: true, or problem.mass_to_flux: null for no field")
+        if prob.medium is not None:
+            self._medium_in_equilibrium()
         if not self.sinks.enabled:
             return
         from .quantity import DENSITY as _D
@@ -642,11 +719,35 @@ class RunConfig(_Model):
                 "so no sink could form (2h < r_acc); raise sinks.r_acc or sinks.rho_crit, or "
                 "use more particles")
 
+    def _medium_in_equilibrium(self):
+        """The cloud's medium needs a warm EOS branch (barotropic) or a hotter u (adiabatic,
+        set by the problem); isothermal gas cannot be in pressure equilibrium at a density
+        contrast."""
+        if self.eos.type == "isothermal":
+            raise ValueError("problem.medium needs eos.type barotropic or adiabatic: an "
+                             "isothermal medium cannot be in pressure equilibrium with the cloud")
+
+    def _warm_branch(self):
+        """(T, rho) of the warm branch that puts a cloud's medium in pressure equilibrium:
+        rho = rho_cloud / contrast at T = T_cloud x contrast (Price & Bate 2007)."""
+        prob = self.problem
+        if getattr(prob, "medium", None) is None or self.eos.type != "barotropic":
+            return None
+        units = self.units.code_units()
+        rho_c = prob.density(units)
+        t_cold = float(self.eos.barotropic_table(units).temperature(np.array([rho_c]))[0])
+        contrast = prob.medium.density_contrast
+        return (t_cold * contrast, rho_c / contrast)
+
+    def barotropic_table(self):
+        """The run's barotropic EOS in code units, with the medium's warm branch if any."""
+        return self.eos.barotropic_table(self.units.code_units(), self._warm_branch())
+
     @model_validator(mode="after")
     def _consistent(self):
         mhd = self.mhd
         if self.eos.type == "barotropic":
-            self.eos.barotropic_table(self.units.code_units())      # errors name the key
+            self.barotropic_table()                                 # errors name the key
         if mhd.enabled and mhd.cleaning.sigma * self.time.C_cour > 1.0:
             raise ValueError(
                 f"mhd.cleaning.sigma ({mhd.cleaning.sigma}) times time.C_cour ({self.time.C_cour}) "
@@ -693,19 +794,52 @@ PROBLEM_DEFAULTS = {
               "eos": {"type": "barotropic", "preset": "phantom_ieos8"},
               "gravity": {"enabled": True}, "conductivity": {"signal": "velocity"},
               "sinks": {"enabled": True, "rho_crit": "1e-13 g/cm3", "r_acc": "60 au"},
-              "problem": {"turbulence": {"virial_ratio": 1.0}},
-              "time": {"t_end": "0.12 Myr", "dt_output": "0.01 Myr"}},
+              "mhd": {"enabled": True},
+              "problem": {"turbulence": {"virial_ratio": 1.0}, "mass_to_flux": 5.0,
+                          "medium": {}},
+              "time": {"t_end": "0.12 Myr", "dt_output": "0.01 Myr", "individual": True}},
     "sedov": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 0.1, "dt_output": 0.02}},
     "kelvin_helmholtz": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 1.5, "dt_output": 0.1}},
     "uniform_box": {"eos": {"type": "isothermal", "cs": 1.0}, "time": {"t_end": 0.1}},
 }
 
 
+# Named set-ups: a problem's default run with some values replaced (as Phantom's setups).
+SETUPS = {
+    # Boss & Bodenheimer (1979): 1 Msun, R = 3.2e16 cm, 10 K, Omega = 1.6e-12 rad/s
+    # (beta = 0.21, alpha = 0.26), rho = rho_0 [1 + 0.5 cos 2 phi]; collapses into a bar whose
+    # ends fragment into a binary near 1.25 t_ff = 0.022 Myr (Bate & Burkert 1997).
+    "boss_bodenheimer": ("cloud", {
+        "problem": {"mass": "1 Msun", "radius": "3.2e16 cm", "n": 5000, "turbulence": None,
+                    "mass_to_flux": None, "medium": None,
+                    "rotation": {"angular_velocity": "1.6e-12 rad/s"},
+                    "perturbation": {"m": 2, "amplitude": 0.5}},
+        "mhd": {"enabled": False},
+        "sinks": {"r_acc": "30 au"},
+        "time": {"t_end": "0.025 Myr", "dt_output": "0.0025 Myr", "individual": True}}),
+}
+
+
+def _merged(base: dict, changes: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
 def default_config(problem: str) -> RunConfig:
-    """A good default run of ``problem`` (named after it)."""
-    if problem not in PROBLEM_CLASSES:
+    """A good default run of ``problem`` or of a named set-up (named after it)."""
+    if problem in SETUPS:
+        kind, changes = SETUPS[problem]
+    elif problem in PROBLEM_CLASSES:
+        kind, changes = problem, {}
+    else:
         from .yamlio import ConfigError
-        raise ConfigError(f"unknown problem {problem!r}; known problems: {', '.join(PROBLEMS)}")
-    data = copy.deepcopy(PROBLEM_DEFAULTS[problem])
-    prob = {"type": problem, **data.pop("problem", {})}
-    return RunConfig.model_validate({"name": problem, "problem": prob, **data})
+        raise ConfigError(f"unknown problem {problem!r}; known problems: {', '.join(PROBLEMS)}; "
+                          f"set-ups: {', '.join(SETUPS)}")
+    data = _merged({"problem": {"type": kind}}, PROBLEM_DEFAULTS[kind])
+    data = _merged(data, changes)
+    return RunConfig.model_validate({"name": problem, **data})

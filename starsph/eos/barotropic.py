@@ -10,8 +10,14 @@ Three forms, chosen by ``form`` (an int in the jitted pass, a name in Python):
     10^-13 g cm^-3 and eta = 7/5 above, K = c_s^2 (10 K) in the isothermal part, P continuous;
     and Phantom's ``ieos = 8`` (Price et al. 2018, PASA 35, e031; ``eos_barotropic.f90``), the
     five-piece version with breaks at 10^-14, 10^-10, 10^-3, 10^-1 g cm^-3 and exponents 1.4,
-    1.1, 5/3, 1.1.  Phantom's optional warm low-density branch (``rhocrit0``, ``polyk2``) is not
-    included: every table here is cold (c_s0) at the lowest densities.
+    1.1, 5/3, 1.1.
+``warm`` (optional, piecewise only)
+    A warm low-density medium in pressure equilibrium with the cold gas, after Phantom's
+    ``rhocrit0``/``polyk2`` branch for clouds embedded in a medium (``setup_sphereinbox``):
+    isothermal at c_w below rho_w, a pressure plateau P = c_w^2 rho_w (gamma = 0) up to
+    rho_cold = rho_w c_w^2/c_s0^2, then the cold table.  Phantom joins the two isothermal
+    branches log-linearly in P/rho, where dP/drho < 0 (a thermally unstable band); the plateau
+    keeps P monotonic, and every density in the band is in pressure equilibrium with both.
 ``smooth_sum`` (1)
     P = c_s0^2 rho [1 + (rho/rho_c)^(gamma - 1)], i.e. T = T_0 [1 + (rho/rho_c)^(gamma-1)], the
     smooth single-transition form of GANDALF's ``Barotropic`` EOS
@@ -25,7 +31,8 @@ Sound speed.  The pass returns the barotropic sound speed c_s^2 = dP/drho, the s
 waves in a fluid whose pressure follows P(rho), and the speed that belongs in the signal
 velocity.  For a polytropic piece dP/drho = gamma_i P/rho, which is exactly what Phantom
 returns (``spsoundi = sqrt(gammai*ponrhoi)`` in ``get_eos_barotropic``); in the isothermal
-piece c_s = c_s0.  At a break P is continuous and c_s jumps by sqrt(gamma_i/gamma_{i-1}); a
+piece c_s = c_s0.  On the plateau (gamma = 0) dP/drho = 0, so the isothermal sound speed
+sqrt(P/rho) stands in as the signal speed.  At a break P is continuous and c_s jumps by sqrt(gamma_i/gamma_{i-1}); a
 density exactly on a break belongs to the piece above it (as in Phantom, ``rho < rhocrit``
 selects the lower piece).  For the smooth forms c_s^2 = dP/drho analytically.
 
@@ -102,7 +109,7 @@ def _barotropic_point(r, rho_breaks, gammas, Ks, form):
             j -= 1
         g = gammas[j]
         p = Ks[j] * r ** g
-        return p, np.sqrt(g * p / r)
+        return p, np.sqrt((g if g > 0.0 else 1.0) * p / r)
     cs2 = Ks[0]
     g = gammas[1]
     x = r / rho_breaks[1]
@@ -193,6 +200,10 @@ class BarotropicTable:
         Mean molecular weight, used only for temperatures.
     units : CodeUnits, optional
         Needed for Quantity inputs and for :meth:`temperature` / cgs output.
+    warm : (c_w, rho_w), optional
+        The warm-medium branch (see the module docstring): its isothermal sound speed and the
+        density below which gas is warm (floats in code units, or Quantities); c_w > c_s0
+        and rho_cold = rho_w c_w^2/c_s0^2 below the first transition density.
 
     Attributes ``rho_breaks``, ``gammas``, ``Ks`` (float64 arrays with the isothermal piece
     first: ``rho_breaks[0] = 0``, ``gammas[0] = 1``, ``Ks[0] = cs0^2``) and ``form_id`` are
@@ -200,7 +211,7 @@ class BarotropicTable:
     """
 
     def __init__(self, cs0, rho_breaks, gammas, *, form="piecewise", mu=2.381,
-                 units: CodeUnits | None = None, name="custom"):
+                 units: CodeUnits | None = None, name="custom", warm=None):
         if units is not None and not isinstance(units, CodeUnits):
             raise ValueError(f"barotropic EOS: units must be a starsph.units.CodeUnits, got "
                              f"{type(units).__name__}")
@@ -254,12 +265,40 @@ class BarotropicTable:
                              f"but rho_breaks has {len(breaks)}; use form='piecewise' for "
                              f"several")
 
-        rb = np.zeros(len(breaks) + 1)
-        rb[1:] = breaks
-        ga = np.ones(len(gam) + 1)
-        ga[1:] = gam
+        self.warm = None
+        lowest = [0.0]
+        lowest_gamma = [1.0]
+        base_cs2 = self.cs0**2
+        if warm is not None:
+            if self.form_id != PIECEWISE:
+                raise ValueError("barotropic EOS: a warm medium needs form='piecewise'")
+            c_w = _to_code(warm[0], _VELOCITY, units, "warm sound speed")
+            rho_w = _to_code(warm[1], _DENSITY, units, "warm density")
+            _check_positive_finite(c_w, "warm sound speed", "give the medium's isothermal "
+                                   "sound speed")
+            _check_positive_finite(rho_w, "warm density", "give the density below which gas "
+                                   "is warm")
+            if not c_w > self.cs0:
+                raise ValueError(f"barotropic EOS: the warm medium's sound speed ({c_w:.4g}) "
+                                 f"must exceed the cold gas's ({self.cs0:.4g})")
+            rho_cold = rho_w * c_w**2 / self.cs0**2
+            if not rho_cold < breaks[0]:
+                raise ValueError(f"barotropic EOS: the warm branch reaches the cold gas at "
+                                 f"rho = {rho_cold:.4g}, above the first transition density "
+                                 f"rho_breaks[0] = {breaks[0]:.4g}; lower the medium's "
+                                 f"temperature or density")
+            self.warm = (c_w, rho_w, rho_cold)
+            lowest, lowest_gamma = [0.0, rho_w, rho_cold], [1.0, 0.0, 1.0]
+            base_cs2 = c_w**2
+        nlow = len(lowest)
+        rb = np.zeros(len(breaks) + nlow)
+        rb[:nlow] = lowest
+        rb[nlow:] = breaks
+        ga = np.ones(len(gam) + nlow)
+        ga[:nlow] = lowest_gamma
+        ga[nlow:] = gam
         ks = np.empty_like(rb)
-        ks[0] = self.cs0**2
+        ks[0] = base_cs2
         for i in range(1, len(rb)):
             if self.form_id == PIECEWISE:      # P continuous at rb[i]
                 ks[i] = ks[i - 1] * rb[i] ** (ga[i - 1] - ga[i])
@@ -270,12 +309,15 @@ class BarotropicTable:
                              f"code units make the densities {rb[1:]} too extreme, choose "
                              f"units closer to the problem")
         self.rho_breaks, self.gammas, self.Ks = rb, ga, ks
+        self._nlow = nlow
 
     # -- construction helpers -----------------------------------------------------------------
     @classmethod
     def from_temperature(cls, temperature, rho_breaks, gammas, *, mu, units: CodeUnits,
-                         form="piecewise", name="custom"):
-        """Build with c_s0 = sqrt(k_B T / (mu m_H)); ``temperature`` in K (float or Quantity)."""
+                         form="piecewise", name="custom", warm=None):
+        """Build with c_s0 = sqrt(k_B T / (mu m_H)); ``temperature`` in K (float or Quantity).
+
+        ``warm``: optional (T_w in K, rho_w) of a warm medium (see the class)."""
         if _is_quantity_like(temperature):
             import astropy.units as u
             try:
@@ -292,7 +334,12 @@ class BarotropicTable:
             raise ValueError("barotropic EOS: from_temperature needs units=CodeUnits(...) to "
                              "express c_s0 in code units")
         cs0 = isothermal_sound_speed(temperature, mu_f) / units.uvel
-        return cls(cs0, rho_breaks, gammas, form=form, mu=mu_f, units=units, name=name)
+        if warm is not None:
+            t_w = float(warm[0])
+            _check_positive_finite(t_w, "warm temperature", "give the medium's temperature in K")
+            warm = (isothermal_sound_speed(t_w, mu_f) / units.uvel, warm[1])
+        return cls(cs0, rho_breaks, gammas, form=form, mu=mu_f, units=units, name=name,
+                   warm=warm)
 
     @classmethod
     def from_preset(cls, name: str, units: CodeUnits, *, temperature=None, mu=None):
@@ -344,17 +391,22 @@ class BarotropicTable:
 
     def describe(self) -> dict:
         """Plain-dict summary in cgs where units are known (for provenance / logs)."""
+        k = self._nlow
         out = {"name": self.name, "form": self.form, "mu": self.mu,
-               "gammas": self.gammas[1:].tolist(), "cs0_code": self.cs0,
-               "rho_breaks_code": self.rho_breaks[1:].tolist()}
+               "gammas": self.gammas[k:].tolist(), "cs0_code": self.cs0,
+               "rho_breaks_code": self.rho_breaks[k:].tolist()}
+        if self.warm is not None:
+            out["warm_code"] = {"cs": self.warm[0], "rho_warm": self.warm[1],
+                                "rho_cold": self.warm[2]}
         if self.units is not None:
             out["cs0_cgs"] = self.cs0 * self.units.uvel
-            out["rho_breaks_cgs"] = (self.rho_breaks[1:] * self.units.udens).tolist()
+            out["rho_breaks_cgs"] = (self.rho_breaks[k:] * self.units.udens).tolist()
         return out
 
     def __repr__(self):
         return (f"BarotropicTable(name={self.name!r}, form={self.form!r}, cs0={self.cs0:.6g}, "
-                f"rho_breaks={self.rho_breaks[1:].tolist()}, gammas={self.gammas[1:].tolist()})")
+                f"rho_breaks={self.rho_breaks[self._nlow:].tolist()}, "
+                f"gammas={self.gammas[self._nlow:].tolist()}, warm={self.warm})")
 
 
 def barotropic_temperature(pressure, rho, mu, units: CodeUnits):

@@ -8,9 +8,8 @@ Positions are (3, N) float64 in code units (G = 1, mu_0 = 1; see :mod:`starsph.u
 * :func:`sphere_in_box`: the sphere plus a surrounding medium of the same particle mass at
   density rho_0 / contrast filling a cube, as in Phantom's sphere-in-box set-up (default
   contrast 30, cube side 4 R; ``setup_sphereinbox.f90``).  Pressure balance across the
-  surface needs c_s,medium = c_s,sphere sqrt(contrast) for isothermal gas; a cold barotropic
-  table (:mod:`starsph.eos.barotropic`) does not provide that, so the medium is then
-  under-pressured and falls in on the sound-crossing time of the medium.
+  surface needs c_s,medium = c_s,sphere sqrt(contrast): the warm branch of the barotropic
+  EOS (:mod:`starsph.eos.barotropic`), or a higher u for adiabatic gas.
 * :func:`uniform_field_from_mass_to_flux`: the uniform field B_0 of a sphere threaded by a
   mass-to-flux ratio mu in units of the critical value, mu = (M/Phi) / (M/Phi)_crit with
   Phi = pi R^2 B_0 (the flux through the equatorial disc) and the Mouschovias & Spitzer (1976,
@@ -42,6 +41,7 @@ class SphereICs(NamedTuple):
     in_sphere: np.ndarray     # bool (N,): True for the sphere's particles
     rho_sphere: float
     rho_medium: float         # 0 for an isolated sphere
+    box_side: float = 0.0     # side of the medium's cube (0 for an isolated sphere)
 
 
 def _check_positive(value, key, fix=""):
@@ -153,7 +153,9 @@ def sphere_in_box(n_sphere: int, radius: float, mass: float, *, density_contrast
     Every particle has the sphere's particle mass m = M / n_sphere, so the medium has
     round((L^3 - 4/3 pi R^3) rho_0 / (contrast m)) particles (Phantom's sphere-in-box choice).
     ``box_size`` defaults to 4 R.  The medium is random (seed + 1) or a lattice of matching
-    spacing with the sphere's volume cut out.  For pressure balance the medium needs
+    spacing with the sphere's volume cut out; a lattice medium's cube is rounded to a whole
+    number of cells of the spacing that gives exactly rho_0/contrast (``box_side`` of the
+    result; within half a cell of ``box_size``), so that it tiles the periodic box.  For pressure balance the medium needs
     c_s,medium = c_s sqrt(density_contrast) (see the module docstring).
     """
     contrast = _check_positive(density_contrast, "density_contrast",
@@ -184,8 +186,10 @@ def sphere_in_box(n_sphere: int, radius: float, mass: float, *, density_contrast
         med = np.concatenate(chunks, axis=1)[:, :n_med]
     else:
         # a lattice of the medium's spacing, a whole number of cells across the box
-        dx = (pmass / rho_med) ** (1.0 / 3.0)
-        ncell = max(1, int(round(box / (dx * lattice_spacing_factor(lattice_kind)))))
+        cell = (pmass / rho_med) ** (1.0 / 3.0) * lattice_spacing_factor(lattice_kind)
+        ncell = max(1, int(round(box / cell)))
+        box = ncell * cell
+        half = 0.5 * box
         med = lattice(lattice_kind, (-half,) * 3, (half,) * 3, (ncell,) * 3)
         med = med[:, np.einsum("ij,ij->j", med, med) > radius**2]
         n_med = med.shape[1]
@@ -193,7 +197,8 @@ def sphere_in_box(n_sphere: int, radius: float, mass: float, *, density_contrast
     xyz = np.ascontiguousarray(np.concatenate([sph.xyz, med], axis=1))
     m = np.full(xyz.shape[1], pmass)
     inside = np.concatenate([np.ones(sph.xyz.shape[1], bool), np.zeros(n_med, bool)])
-    return SphereICs(xyz, m, np.concatenate([sph.h, h_med]), inside, sph.rho_sphere, rho_med)
+    return SphereICs(xyz, m, np.concatenate([sph.h, h_med]), inside, sph.rho_sphere, rho_med,
+                     box)
 
 
 # ---------------------------------------------------------------------------------------------

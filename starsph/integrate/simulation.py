@@ -53,6 +53,7 @@ class Simulation:
         if box is not None:
             self.period[:] = [box.size[k] if box.periodic[k] else 0.0 for k in range(3)]
         periodic = self.period[self.period > 0]
+        self._no_period = np.zeros(3)
         self.hmax_allowed = (0.4999 * periodic.min() / self._radkern) if periodic.size else math.inf
         self.timers = dict.fromkeys(PHASES, 0.0)
         self.tree = None
@@ -74,8 +75,6 @@ class Simulation:
                                   "false: set mhd.enabled: true")
         if phys.gravity and "gravity" not in p.features:
             p.add_feature("gravity")
-        if phys.gravity and np.any(self.period > 0):
-            raise SimulationError("self-gravity has open boundaries only: the box is periodic")
         self._soft = softening_tables(phys.kernel) if phys.gravity else None
         if phys.sinks and state.sinks is None:
             state.sinks = sinklib.SinkSet()
@@ -213,13 +212,16 @@ class Simulation:
         self.timers["other"] += _time.perf_counter() - t3
 
     def _gravity(self):
-        """Tree gravity into axyz and poten, and the grad-softening zeta (Price & Monaghan 2007)."""
+        """Tree gravity into axyz and poten, and the grad-softening zeta (Price & Monaghan 2007).
+
+        Gravity is isolated (no periodic images) even in a periodic box: a cloud in a box of
+        low-density medium is its use, as in Phantom's sphere-in-box runs."""
         p, tr, phys = self.state.particles, self.tree, self.phys
         t0 = _time.perf_counter()
         if self._zeta.shape[0] != p.n:
             self._zeta = np.zeros(p.n)
         zeta_pass(self._radkern, *self._soft, tr.start, tr.end, tr.right, tr.skip, tr.bmin,
-                  tr.bmax, tr.hmax, tr.leaves, p.xyz, p.m, p.h, p.rho, self.period, self._zeta,
+                  tr.bmax, tr.hmax, tr.leaves, p.xyz, p.m, p.h, p.rho, self._no_period, self._zeta,
                   self._active_mask())
         quad, radius = node_quadrupoles_pass(tr.start, tr.end, tr.right, tr.leaves, tr.bmin,
                                              tr.bmax, tr.mass, tr.com, p.xyz, p.m)
@@ -332,6 +334,23 @@ class Simulation:
         self._remove_particles(res.accreted)
         return True
 
+    def _merge_sinks(self) -> None:
+        """Merge bound sink pairs closer than sinks.merge_radius (Phantom's ptmass merging)."""
+        phys, sinks = self.phys, self.state.sinks
+        if phys.merge_radius <= 0.0 or sinks.n < 2:
+            return
+        res = sinklib.merge_sinks(sinks, phys.merge_radius,
+                                  merge_radius_unconditional=phys.merge_radius_uncond,
+                                  h_soft_sinksink=phys.h_soft_sinksink, kernel=phys.kernel)
+        for kept, gone, sep, energy in res.records():
+            log.info("t = %.6g: sink %d merged into sink %d (separation %.3g, E %.3g)",
+                     self.state.time, gone, kept, sep, energy)
+
+    def _sink_housekeeping(self, eligible, v_sync) -> None:
+        """Start of a step: merge sinks, then try to create one."""
+        self._merge_sinks()
+        self._create_sink(eligible, v_sync)
+
     def _create_sink(self, eligible, v_sync) -> None:
         """At most one new sink (Bate et al. 1995), at the start of a step.
 
@@ -405,7 +424,7 @@ class Simulation:
         half = 0.5 * dt
         p.vxyz += half * p.axyz                       # kick
         if sinks is not None:
-            self._create_sink(None, p.vxyz - half * p.axyz)
+            self._sink_housekeeping(None, p.vxyz - half * p.axyz)
             p = self.state.particles
         self._drift(dt)                               # drift (with the sinks' gravity)
         p = self.state.particles
@@ -552,7 +571,7 @@ class Simulation:
         while tick < nt:
             t0 = _time.perf_counter()
             if phys.sinks:
-                self._create_sink(fresh, self._synchronised_velocities(tick))
+                self._sink_housekeeping(fresh, self._synchronised_velocities(tick))
             p = self.state.particles
             tnext = p.tick1.min()
             dt_sub = float(tnext - tick) * self._tick_dt

@@ -4,8 +4,12 @@ The set-up of Bate, Bonnell & Bromm (2003) and Price & Bate (2008): a uniform sp
 and radius R at rest plus a Gaussian random velocity field with P(k) ~ k^-4 scaled to a virial
 ratio (E_kin = |E_grav| in those papers) or an rms Mach number, a uniform field B_0 set by the
 mass-to-flux ratio mu in units of the critical value (M/Phi)_crit = (c_1/3 pi) sqrt(5/G)
-(Mouschovias & Spitzer 1976), the barotropic EOS and sink particles.  The report is a column
-density map with the sinks marked.
+(Mouschovias & Spitzer 1976), the barotropic EOS and sink particles.  Optionally the cloud
+sits in a low-density medium filling a periodic cube (Price & Bate 2007; Phantom's
+``setup_sphereinbox``), in pressure equilibrium through the EOS's warm branch; gravity stays
+isolated.  Solid-body rotation and an azimuthal m-mode perturbation give the Boss &
+Bodenheimer (1979) test of Bate & Burkert (1997).  The report is a column density map with the
+sinks marked.
 """
 from __future__ import annotations
 
@@ -14,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import LENGTH, MASS, to_code
-from ..ics.sphere import uniform_field_from_mass_to_flux, uniform_sphere
+from ..config import FREQUENCY, LENGTH, MASS, to_code
+from ..ics.sphere import sphere_in_box, uniform_field_from_mass_to_flux, uniform_sphere
 from ..ics.turbulence import normalise_to_mach, normalise_to_virial, turbulent_velocities
 from ..particles import ParticleSet
-from ..state import SimState
+from ..state import Box, SimState
 from ._report import pyplot, run_snapshots
 
 
@@ -27,27 +31,75 @@ def initial_conditions(cfg, phys) -> SimState:
     units = cfg.units.code_units()
     mass = to_code(prob.mass, units, MASS)
     radius = to_code(prob.radius, units, LENGTH)
-    sphere = uniform_sphere(prob.n, radius, mass, placement=prob.placement, seed=prob.seed,
-                            hfact=phys.hfact)
+    box = None
+    if prob.medium is None:
+        sphere = uniform_sphere(prob.n, radius, mass, placement=prob.placement,
+                                seed=prob.seed, hfact=phys.hfact)
+    else:
+        side = prob.medium.box_side * radius
+        sphere = sphere_in_box(prob.n, radius, mass,
+                               density_contrast=prob.medium.density_contrast, box_size=side,
+                               placement=prob.placement, seed=prob.seed, hfact=phys.hfact)
+        half = 0.5 * sphere.box_side
+        box = Box((-half,) * 3, (half,) * 3, (True, True, True))
+    cloud = sphere.in_sphere
+    if prob.perturbation is not None:
+        sphere.xyz[:, cloud] = azimuthal_perturbation(sphere.xyz[:, cloud],
+                                                      prob.perturbation.m,
+                                                      prob.perturbation.amplitude)
     features = ("mhd",) if phys.mhd else ()
     p = ParticleSet.from_arrays(sphere.xyz, sphere.m, sphere.h, features=features)
     turb = prob.turbulence
-    if turb is not None:
-        v = turbulent_velocities(sphere.xyz, (-radius,) * 3, 2.0 * radius, m=sphere.m,
+    if turb is not None:                             # the cloud moves, the medium is at rest
+        xc, mc = sphere.xyz[:, cloud], sphere.m[cloud]
+        v = turbulent_velocities(xc, (-radius,) * 3, 2.0 * radius, m=mc,
                                  ngrid=turb.ngrid, power_index=turb.power_index,
                                  solenoidal_fraction=turb.solenoidal_fraction, seed=turb.seed)
         if turb.virial_ratio is not None:
             egrav = -0.6 * mass**2 / radius
-            v = normalise_to_virial(v, sphere.m, turb.virial_ratio, egrav)
+            v = normalise_to_virial(v, mc, turb.virial_ratio, egrav)
         else:
-            v = normalise_to_mach(v, turb.rms_mach, math.sqrt(phys.polyk), sphere.m)
-        p.vxyz[:] = v
-    if phys.mhd and prob.mass_to_flux is not None:
+            v = normalise_to_mach(v, turb.rms_mach, math.sqrt(phys.polyk), mc)
+        p.vxyz[:, cloud] = v
+    if prob.rotation is not None:                    # solid body about z, cloud only
+        omega = angular_velocity(prob.rotation, mass, radius, units)
+        p.vxyz[0, cloud] -= omega * p.xyz[1, cloud]
+        p.vxyz[1, cloud] += omega * p.xyz[0, cloud]
+    if phys.mhd and prob.mass_to_flux is not None:   # threads the medium too
         b0 = uniform_field_from_mass_to_flux(mass, radius, prob.mass_to_flux)
         direction = np.asarray(prob.field_direction, dtype=float)
         p.Bxyz[:] = (b0 * direction / np.linalg.norm(direction))[:, None]
-    p.u[:] = 1.5 * phys.polyk                        # unused by the barotropic EOS
-    return SimState(particles=p, box=None)
+    # u is read only by the adiabatic EOS: the medium is hotter by the contrast (P balance)
+    p.u[:] = 1.5 * phys.polyk
+    if prob.medium is not None:
+        p.u[~cloud] *= prob.medium.density_contrast
+    return SimState(particles=p, box=box)
+
+
+def angular_velocity(rotation, mass, radius, units) -> float:
+    """Omega in code units (G = 1): given, or from beta = E_rot/|E_grav| of a uniform
+    sphere, E_rot = M R^2 Omega^2/5 and E_grav = -3 G M^2/(5 R), so Omega^2 = 3 beta G M/R^3."""
+    if rotation.angular_velocity is not None:
+        return to_code(rotation.angular_velocity, units, FREQUENCY)
+    return math.sqrt(3.0 * rotation.beta * mass / radius**3)
+
+
+def azimuthal_perturbation(xyz, m: int, amplitude: float):
+    """Move particles in azimuth so that a uniform density becomes rho_0 [1 + A cos(m phi)]
+    (Boss & Bodenheimer 1979): the mass below azimuth phi, phi + (A/m) sin(m phi), must equal
+    the unperturbed phi_0, solved by Newton's method (monotone since A < 1)."""
+    x, y = xyz[0], xyz[1]
+    phi0 = np.arctan2(y, x)
+    phi = phi0.copy()
+    for _ in range(50):
+        f = phi + amplitude / m * np.sin(m * phi) - phi0
+        phi -= f / (1.0 + amplitude * np.cos(m * phi))
+        if np.max(np.abs(f)) < 1e-14:
+            break
+    r_cyl = np.hypot(x, y)
+    out = np.array(xyz, dtype=float, copy=True)
+    out[0], out[1] = r_cyl * np.cos(phi), r_cyl * np.sin(phi)
+    return out
 
 
 def column_density_figure(snap, out: Path, extent=None, npix=400, title=None) -> Path:

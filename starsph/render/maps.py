@@ -12,7 +12,6 @@ from functools import lru_cache
 
 import numpy as np
 from numba import njit, prange
-from scipy.integrate import quad
 
 from ..kernels.shapes import evaluate_pieces, kernel_fdf, kernel_info
 
@@ -21,16 +20,22 @@ NTABLE = 2001
 
 @lru_cache(maxsize=None)
 def projected_kernel_table(kernel: str) -> np.ndarray:
-    """F(q) = int f(sqrt(q^2 + s^2)) ds over the line of sight, on NTABLE points in [0, radkern]."""
+    """F(q) = int f(sqrt(q^2 + s^2)) ds over the line of sight, on NTABLE points in [0, radkern].
+
+    Gauss-Legendre on each stretch of s between the kernel's piece boundaries (where
+    sqrt(q^2 + s^2) crosses a break), so every stretch is smooth: accurate to round-off."""
     info = kernel_info(kernel)
-    R = info.radkern
-    q = np.linspace(0.0, R, NTABLE)
-
-    def f(s, q0):
-        return evaluate_pieces(info, np.array([np.hypot(q0, s)]))[0]
-
-    table = np.array([2.0 * quad(f, 0.0, np.sqrt(max(R * R - q0 * q0, 0.0)), args=(q0,),
-                                 limit=200)[0] for q0 in q])
+    q = np.linspace(0.0, info.radkern, NTABLE)
+    nodes, weights = np.polynomial.legendre.leggauss(24)
+    table = np.zeros(NTABLE)
+    for lo, hi in zip(info.breaks[:-1], info.breaks[1:]):
+        s_lo = np.sqrt(np.maximum(lo * lo - q * q, 0.0))
+        s_hi = np.sqrt(np.maximum(hi * hi - q * q, 0.0))
+        half = 0.5 * (s_hi - s_lo)
+        s = (s_lo + half)[:, None] + half[:, None] * nodes[None, :]
+        r = np.sqrt(q[:, None] ** 2 + s ** 2)
+        f = evaluate_pieces(info, r.ravel()).reshape(r.shape)
+        table += 2.0 * half * (f @ weights)
     return table
 
 
@@ -94,6 +99,11 @@ def _render(mode, kid, radkern, cnorm, table, x, y, z, z0, m, rho, h, values, xm
         ix1 = int(np.floor((x[j] + support - xmin) / dx))
         iy0 = int(np.floor((y[j] - support - ymin) / dy))
         iy1 = int(np.floor((y[j] + support - ymin) / dy))
+        if not wrap:                  # only the pixels in the image (a large h costs nothing)
+            ix0, ix1 = max(ix0, 0), min(ix1, nx - 1)
+            iy0, iy1 = max(iy0, 0), min(iy1, ny - 1)
+            if ix0 > ix1 or iy0 > iy1:
+                continue
         weight = m[j] / rho[j] if mode == 0 else m[j]
         _splat(image, weight_img, ix0, ix1, iy0, iy1, nx, ny, wrap, xmin, ymin, dx, dy,
                x[j], y[j], 1.0 / hj, radkern, values[j], weight, mode, kid, cnorm, table, dz)

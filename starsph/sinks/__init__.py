@@ -7,6 +7,7 @@ Plain-array functions for the step driver to call:
 * :mod:`.dynamics`            symplectic substepping of the sinks, the sink timestep
 * :mod:`.accretion`           BBP95 accretion tests and the conservative update
 * :mod:`.creation`            creation criteria (with failure names) and ``form_sink``
+* :mod:`.merging`             optional merging of bound sink pairs
 * :class:`SinkLog`            appendable per-run sink time series
 """
 from .sinkset import SinkSet, SNAPSHOT_NAMES
@@ -18,6 +19,7 @@ from .accretion import (AccretionResult, accrete, classify_accretion, add_to_sin
 from .creation import (CRITERIA, check_creation, clump_energies, clump_members, find_candidate,
                        form_sink, neighbours_within)
 from .log import SinkLog, read_sink_log
+from .merging import MergeResult, merge_sinks
 
 __all__ = [
     "SinkSet", "SNAPSHOT_NAMES",
@@ -28,5 +30,5 @@ __all__ = [
     "REJECT_NOT_MOST_BOUND", "NOT_ACCRETABLE",
     "CRITERIA", "check_creation", "clump_energies", "clump_members", "find_candidate",
     "form_sink", "neighbours_within",
-    "SinkLog", "read_sink_log",
+    "SinkLog", "read_sink_log", "MergeResult", "merge_sinks",
 ]
