@@ -61,34 +61,28 @@ class MergeResult:
                 zip(self.kept_id, self.absorbed_id, self.separation, self.energy)]
 
 
+def _number(value, name: str, positive: bool, meaning: str = "") -> float:
+    """``value`` as a finite float, > 0 (``positive``) or >= 0, else a ValueError naming it."""
+    bound = "> 0" if positive else ">= 0"
+    message = f"{name} must be a finite number {bound}{meaning}; got {value!r}"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(message) from None
+    if not (math.isfinite(x) and (x > 0.0 if positive else x >= 0.0)):
+        raise ValueError(message)
+    return x
+
+
 def _check_params(merge_radius, merge_radius_unconditional, require_bound, h_soft_sinksink,
                   kernel):
-    try:
-        rm = float(merge_radius)
-    except (TypeError, ValueError):
-        raise ValueError(f"merge_radius must be a finite number > 0; got {merge_radius!r}") from None
-    if not (math.isfinite(rm) and rm > 0.0):
-        raise ValueError(f"merge_radius must be finite and > 0; got {merge_radius!r}")
-    try:
-        ru = float(merge_radius_unconditional)
-    except (TypeError, ValueError):
-        raise ValueError("merge_radius_unconditional must be a finite number >= 0 (0 = none); "
-                         f"got {merge_radius_unconditional!r}") from None
-    if not (math.isfinite(ru) and ru >= 0.0):
-        raise ValueError("merge_radius_unconditional must be finite and >= 0 (0 = none); "
-                         f"got {merge_radius_unconditional!r}")
+    rm = _number(merge_radius, "merge_radius", True)
+    ru = _number(merge_radius_unconditional, "merge_radius_unconditional", False, " (0 = none)")
     if ru > rm:
         raise ValueError(f"merge_radius_unconditional ({ru}) must be <= merge_radius ({rm})")
     if not isinstance(require_bound, (bool, np.bool_)):
         raise ValueError(f"require_bound must be True or False; got {require_bound!r}")
-    try:
-        eps = float(h_soft_sinksink)
-    except (TypeError, ValueError):
-        raise ValueError("h_soft_sinksink must be a finite number >= 0 (0 = unsoftened); "
-                         f"got {h_soft_sinksink!r}") from None
-    if not (math.isfinite(eps) and eps >= 0.0):
-        raise ValueError("h_soft_sinksink must be finite and >= 0 (0 = unsoftened); "
-                         f"got {h_soft_sinksink!r}")
+    eps = _number(h_soft_sinksink, "h_soft_sinksink", False, " (0 = unsoftened)")
     try:
         tables = kernel_tables(kernel)
     except (ValueError, KeyError, TypeError) as exc:
