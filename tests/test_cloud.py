@@ -22,9 +22,10 @@ def cloud_config(*overrides):
 @pytest.fixture(scope="module")
 def cloud_run(tmp_path_factory):
     """The default cloud (the README's main job: magnetised, mu = 5, in a medium, individual
-    steps), which forms its first sinks at 0.108 and 0.111 Myr, before t_end = 0.12 Myr."""
+    steps), which forms sinks at 0.108 and 0.111 Myr; stopped at 0.114 Myr rather than 0.12
+    (the steps after formation are short and CI time is precious)."""
     out = tmp_path_factory.mktemp("cloud")
-    cfg = cloud_config("time.dt_output=0.03 Myr")
+    cfg = cloud_config("time.t_end=0.114 Myr", "time.dt_output=0.038 Myr")
     driver.run(cfg, out, progress=False)
     return cfg, out
 

@@ -32,8 +32,8 @@ waves in a fluid whose pressure follows P(rho), and the speed that belongs in th
 velocity.  For a polytropic piece dP/drho = gamma_i P/rho, which is exactly what Phantom
 returns (``spsoundi = sqrt(gammai*ponrhoi)`` in ``get_eos_barotropic``); in the isothermal
 piece c_s = c_s0.  On the plateau (gamma = 0) dP/drho = 0, so the isothermal sound speed
-sqrt(P/rho) stands in as the signal speed.  At a break P is continuous and c_s jumps by sqrt(gamma_i/gamma_{i-1}); a
-density exactly on a break belongs to the piece above it (as in Phantom, ``rho < rhocrit``
+sqrt(P/rho) stands in as the signal speed.  At a break P is continuous and c_s jumps by
+sqrt(gamma_i/gamma_{i-1}); a density exactly on a break belongs to the piece above it (as in Phantom, ``rho < rhocrit``
 selects the lower piece).  For the smooth forms c_s^2 = dP/drho analytically.
 
 Temperature.  T = mu m_H P / (rho k_B).  Phantom's default mean molecular weight is

@@ -155,8 +155,9 @@ def sphere_in_box(n_sphere: int, radius: float, mass: float, *, density_contrast
     ``box_size`` defaults to 4 R.  The medium is random (seed + 1) or a lattice of matching
     spacing with the sphere's volume cut out; a lattice medium's cube is rounded to a whole
     number of cells of the spacing that gives exactly rho_0/contrast (``box_side`` of the
-    result; within half a cell of ``box_size``), so that it tiles the periodic box.  For pressure balance the medium needs
-    c_s,medium = c_s sqrt(density_contrast) (see the module docstring).
+    result; within half a cell of ``box_size``), so that it tiles the periodic box.  For
+    pressure balance the medium needs c_s,medium = c_s sqrt(density_contrast) (see the module
+    docstring).
     """
     contrast = _check_positive(density_contrast, "density_contrast",
                                "; use uniform_sphere for an isolated cloud")
