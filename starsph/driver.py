@@ -139,18 +139,17 @@ def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = 
                     glob = sim.globals()
                     ev.append(glob)
                     sim.check_health(glob)
+                    if sink_log is not None and state.sinks.n:   # with the .ev rows
+                        state.sinks.close_mdot_window(state.time)
+                        sink_log.append(state.time, state.sinks, sync=landing)
                 if bar is not None:
                     bar.update(state.time - t_before)
                     bar.set_postfix_str(f"step {state.step}, dt {state.dt_next:.3g}", refresh=False)
                 elif state.step % 50 == 0:
                     log.info("step %d  t = %.6g  dt = %.3g", state.step, state.time, state.dt_next)
             index += 1
-            if state.sinks is not None and state.sinks.n:
-                state.sinks.close_mdot_window(state.time)
             path = write_snapshot(snapshot_path(out_dir, cfg.name, index), state)
             result.snapshots.append(path)
-            if sink_log is not None and state.sinks.n:
-                sink_log.append(state.time, state.sinks)
             log.info("t = %.6g: wrote %s (step %d)", state.time, path.name, state.step)
     except SimulationError as exc:
         if bar is not None:

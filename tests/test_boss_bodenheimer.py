@@ -16,10 +16,10 @@ T_FF = math.sqrt(3.0 * math.pi / (32.0 * 6.674e-8 * RHO_0)) / 3.15576e13   # Myr
 
 
 def test_boss_bodenheimer_cloud_fragments_into_a_binary(tmp_path):
-    """5000 particles, individual timesteps, to 1.31 t_ff.  Measured: two sinks form 0.003 t_ff
-    apart at 1.26 t_ff, 0.51 R apart, with 0.0134 and 0.0140 Msun; the pair is point
-    symmetric about the rotation axis (|x_1 + x_2| = 0.005 |x_1 - x_2|) and orbits in the
-    cloud's sense."""
+    """5000 particles, individual timesteps, to 1.31 t_ff.  Measured: two sinks form 0.0005 t_ff
+    apart at 1.271 t_ff from 70 and 76 particles; at 0.0225 Myr they are 0.64 R apart with
+    0.0306 and 0.0310 Msun, point symmetric about the rotation axis (|x_1 + x_2| = 0.0008
+    |x_1 - x_2|), orbiting in the cloud's sense."""
     cfg = config_from_text(resolved_yaml(default_config("boss_bodenheimer")),
                            overrides=("time.t_end=0.023 Myr", "time.dt_output=0.023 Myr"))
     driver.run(cfg, tmp_path, progress=False)

@@ -670,7 +670,8 @@ class SinksConfig(_Model):
 
 
 class OutputConfig(_Model):
-    ev_every: int = Field(1, gt=0, description="Steps between rows of the .ev time-series file")
+    ev_every: int = Field(1, gt=0, description=(
+        "Steps between rows of the .ev time series and of the sink log"))
     progress: bool = Field(True, description="Show a progress bar (interactive runs only)")
 
 
@@ -797,7 +798,8 @@ PROBLEM_DEFAULTS = {
               "mhd": {"enabled": True},
               "problem": {"turbulence": {"virial_ratio": 1.0}, "mass_to_flux": 5.0,
                           "medium": {}},
-              "time": {"t_end": "0.12 Myr", "dt_output": "0.01 Myr", "individual": True}},
+              "time": {"t_end": "0.12 Myr", "dt_output": "0.01 Myr", "dt_max": "0.001 Myr",
+                       "individual": True}},
     "sedov": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 0.1, "dt_output": 0.02}},
     "kelvin_helmholtz": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 1.5, "dt_output": 0.1}},
     "uniform_box": {"eos": {"type": "isothermal", "cs": 1.0}, "time": {"t_end": 0.1}},
@@ -808,7 +810,7 @@ PROBLEM_DEFAULTS = {
 SETUPS = {
     # Boss & Bodenheimer (1979): 1 Msun, R = 3.2e16 cm, 10 K, Omega = 1.6e-12 rad/s
     # (beta = 0.21, alpha = 0.26), rho = rho_0 [1 + 0.5 cos 2 phi]; collapses into a bar whose
-    # ends fragment into a binary near 1.25 t_ff = 0.022 Myr (Bate & Burkert 1997).
+    # ends fragment into a binary near 1.27 t_ff = 0.022 Myr (cf. Bate & Burkert 1997).
     "boss_bodenheimer": ("cloud", {
         "problem": {"mass": "1 Msun", "radius": "3.2e16 cm", "n": 5000, "turbulence": None,
                     "mass_to_flux": None, "medium": None,
@@ -816,7 +818,8 @@ SETUPS = {
                     "perturbation": {"m": 2, "amplitude": 0.5}},
         "mhd": {"enabled": False},
         "sinks": {"r_acc": "30 au"},
-        "time": {"t_end": "0.025 Myr", "dt_output": "0.0025 Myr", "individual": True}}),
+        "time": {"t_end": "0.025 Myr", "dt_output": "0.0025 Myr", "dt_max": "0.00025 Myr",
+                 "individual": True}}),
 }
 
 

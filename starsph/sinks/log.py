@@ -1,4 +1,5 @@
-"""Per-run sink time series: one appendable text file, one row per sink per output time.
+"""Per-run sink time series: one appendable text file, one row per sink per logged time (the
+driver logs with the .ev rows).
 
 Format (version 1): two ``#`` header lines, then whitespace-separated rows
 
@@ -85,15 +86,17 @@ class SinkLog:
                 f.flush()
                 os.fsync(f.fileno())
 
-    def append(self, time: float, sinks) -> None:
-        """One row per sink of ``sinks`` (a :class:`~starsph.sinks.SinkSet`) at ``time``."""
+    def append(self, time: float, sinks, sync: bool | None = None) -> None:
+        """One row per sink of ``sinks`` (a :class:`~starsph.sinks.SinkSet`) at ``time``;
+        ``sync`` (default: the log's ``fsync``) forces the rows to disk, as at a snapshot:
+        rows after the last snapshot are dropped on restart anyway."""
         if sinks.n == 0:
             return
         text = _format_rows(float(time), sinks)
         with open(self.path, "a") as f:
             f.write(text)
             f.flush()
-            if self.fsync:
+            if self.fsync if sync is None else sync:
                 os.fsync(f.fileno())
 
     def truncate_after(self, time: float) -> int:
