@@ -12,7 +12,7 @@ from starsph.io.snapshot import find_snapshots, read_snapshot
 # The default cloud is magnetised, in a medium, on individual steps; these make it the
 # hydrodynamic cloud in vacuum on global steps, whose numbers the tests below measured.
 HYDRO = ("mhd.enabled=false", "problem.mass_to_flux=null", "problem.medium=null",
-         "time.individual=false")
+         "time.individual=false", "time.dt_max=null")
 
 
 def cloud_config(*overrides):

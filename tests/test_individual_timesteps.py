@@ -85,7 +85,7 @@ def cold_cloud(tmp_path_factory):
     """The cold (turbulence-free) 2000-particle cloud to 0.1 Myr with global and individual
     steps: its centre collapses and forms one sink near 0.085 Myr, which then accretes."""
     common = ("mhd.enabled=false", "problem.mass_to_flux=null", "problem.medium=null",
-              "problem.n=2000", "problem.turbulence=null", "sinks.r_acc=100 au",
+              "time.dt_max=null", "problem.n=2000", "problem.turbulence=null", "sinks.r_acc=100 au",
               "time.dt_output=0.01 Myr", "time.t_end=0.1 Myr")
     tmp = tmp_path_factory.mktemp("cold_cloud")
     runs = {}
