@@ -2,7 +2,8 @@
 
 Global timesteps, so updates = N x steps (``cloud``: the default self-gravitating MHD collapse,
 mass-to-flux ratio 5, cloud and medium, from its initial state); the wall time excludes compilation and the initial
-derivative evaluation, as Phantom's own per-dump timers do (reference/phantom.md section 2.1).
+derivative evaluation, as Phantom's own per-dump timers do (``print_timinginfo`` in Phantom's
+``src/main/evolve.F90``: the "Since last dump" wall time); docs/benchmarks.md describes both.
 """
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Physical constants in cgs, taken once from astropy.constants (ecosystem.md section 2.5)."""
+"""Physical constants in cgs, taken once from astropy.constants, so that no two parts of the code
+use different values (Phantom's solar mass, 1.9891e33 g, differs from astropy's by 3.5e-4)."""
 import astropy.constants as _c
 import astropy.units as _u
 

@@ -141,7 +141,7 @@ def test_scaling_reaches_mach_and_virial_targets_exactly():
 def test_bbb03_cloud_turbulence_normalisation():
     """E_kin = |E_grav| = (3/5) G M^2 / R for the 50 Msun, R = 0.1875 pc cloud gives
     v_rms = sqrt(6 G M / 5 R) = 1.173 km/s, Mach 6.40 at 10 K, mu = 2.46 (BBB03; Price &
-    Bate 2008; reference/validation.md section 5.2)."""
+    Bate 2008)."""
     n = 20000
     M = M_CLOUD / UNITS.umass
     R = R_CLOUD / UNITS.udist
@@ -221,7 +221,8 @@ def test_sphere_errors():
 
 
 def test_free_fall_time_of_the_cloud():
-    """rho_0 = 1.226e-19 g/cm^3, t_ff = 1.90e5 yr (BBB03; reference/validation.md 7.1)."""
+    """rho_0 = 1.226e-19 g/cm^3, t_ff = sqrt(3 pi / (32 G rho_0)) = 1.90e5 yr (BBB03: 50 Msun,
+    diameter 0.375 pc)."""
     assert RHO_CLOUD == pytest.approx(1.226e-19, rel=1e-3)
     t_ff_yr = free_fall_time(RHO_CLOUD, G=G_CGS) / u.yr.to(u.s)
     assert t_ff_yr == pytest.approx(1.90e5, rel=3e-3)
@@ -247,7 +248,7 @@ def test_critical_mass_to_flux_constants():
     assert critical_mass_to_flux_code() == pytest.approx(
         2.0 * math.sqrt(math.pi) * critical_mass_to_flux_cgs() * math.sqrt(G_CGS), rel=1e-14)
     assert critical_mass_to_flux_code() == pytest.approx(0.44575, rel=1e-4)
-    # 0.1257 G^-1/2 = 486.7 g G^-1 cm^-2 (reference/validation.md section 5.2)
+    # (0.53 / 3 pi) sqrt(5 / G) = 0.1257 G^-1/2 = 486.7 g G^-1 cm^-2 (Mouschovias & Spitzer 1976)
     assert critical_mass_to_flux_cgs() * math.sqrt(G_CGS) == pytest.approx(0.1257, rel=1e-3)
     assert critical_mass_to_flux_cgs() == pytest.approx(486.7, rel=1e-3)
 
@@ -257,7 +258,8 @@ def test_critical_mass_to_flux_constants():
 def test_price_bate_2008_field_strengths(mu, b_uG, beta):
     """B_0 of the 50 Msun, 0.375 pc cloud for mu = 20, 10, 5, 3 (and plasma beta at 10 K,
     mu_gas = 2.46): the code-unit result (G = mu_0 = 1) converted to gauss equals the
-    hand computation in Gaussian units, and both equal reference/validation.md section 5.2."""
+    hand computation in Gaussian units, and both equal the values parametrised here (hand-
+    computed from the same formulas, beta = 8 pi P / B_0^2)."""
     M = M_CLOUD / UNITS.umass
     R = R_CLOUD / UNITS.udist
     b_code = uniform_field_from_mass_to_flux(M, R, mu)

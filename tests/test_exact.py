@@ -1,7 +1,10 @@
 """Tests of the exact reference solutions in starsph.exact.
 
-Reference numbers: /work/shared/reference/validation.md sect. 1.1 (Sod, exact Riemann solver after
-Toro 2009 ch. 4) and sect. 1.2 (Sedov-Taylor), plus Toro (2009) table 4.3 for his tests 2-5.
+Reference numbers: Sod star states and wave speeds from an exact Riemann solution (Toro 2009,
+ch. 4) computed independently of this solver (for gamma = 1.4 they agree with the values
+hard-coded in Athena++'s src/pgen/shock_tube.cpp), the Sedov-Taylor constants xi0 of the
+similarity solution (Sedov 1959; 1.15167 and 1.0328 for spherical blasts at gamma = 5/3 and
+1.4 are the classical values), plus Toro (2009) table 4.3 for his tests 2-5.
 """
 import math
 
@@ -14,7 +17,7 @@ from starsph.exact import sample, star_state
 SOD = dict(rhoL=1.0, uL=0.0, pL=1.0, rhoR=0.125, uR=0.0, pR=0.1)
 SOD_REVERSED = dict(rhoL=0.125, uL=0.0, pL=0.1, rhoR=1.0, uR=0.0, pR=1.0)
 
-# validation.md sect. 1.1: gamma -> (p*, u*, rho*L, rho*R, head, tail, contact, shock speeds,
+# independent exact solution: gamma -> (p*, u*, rho*L, rho*R, head, tail, contact, shock speeds,
 # positions at t = 0.2 of head, tail, contact, shock)
 SOD_REFERENCE = {
     1.4: dict(p_star=0.303130, u_star=0.927453, rho_star_L=0.426319, rho_star_R=0.265574,
@@ -70,7 +73,8 @@ def test_sod_wave_positions_at_t02(gamma):
 
 
 def test_gandalf_adsod_variant_star_state():
-    """validation.md sect. 1.1, GANDALF adsod variant [computed]."""
+    """The Sod variant of GANDALF's tests/hydro_tests/test_adsod.py (rho_R = 0.25,
+    P_R = 0.1975, gamma = 1.4), star state from an independent exact solution."""
     star = star_state(1.0, 0.0, 1.0, 0.25, 0.0, 0.1975, 1.4)
     assert star["p_star"] == pytest.approx(0.442968, rel=1e-5)
     assert star["u_star"] == pytest.approx(0.649656, rel=1e-5)
@@ -264,7 +268,7 @@ def test_riemann_vacuum_threshold_and_other_errors():
 # Sedov-Taylor
 # ----------------------------------------------------------------------------------------------
 
-# validation.md sect. 1.2
+# xi0 of the similarity solution, computed independently (Sedov 1959, ch. IV)
 XI0_REFERENCE = {(5.0 / 3.0, 3): 1.15167, (1.4, 3): 1.03278, (5.0 / 3.0, 2): 1.15379,
                  (1.4, 2): 1.00402, (5.0 / 3.0, 1): 1.18371, (1.4, 1): 0.97543}
 SEDOV_CASES = sorted(XI0_REFERENCE)
@@ -285,7 +289,8 @@ def test_sedov_shock_radius_examples():
     # R_s scales as (E t^2/rho0)^(1/(j+2))
     assert sedov.shock_radius(0.1, E=8.0, rho0=2.0, gamma=1.4, j=1) == pytest.approx(
         sedov.shock_radius(0.1, gamma=1.4, j=1) * 4.0 ** (1.0 / 3.0), rel=1e-13)
-    # validation.md example: v_s = 1.834, P_post = 2.5225 at t = 0.1 (3D, gamma = 5/3)
+    # strong-shock jumps at t = 0.1 (3D, gamma = 5/3): v_s = (2/5) R_s/t = 1.834,
+    # P_post = 2 rho0 v_s^2/(gamma + 1) = 2.5225
     rho, v, p = sedov.profile(sedov.shock_radius(0.1), 0.1)
     assert float(rho) == pytest.approx(4.0, rel=1e-12)
     assert float(p) == pytest.approx(2.5225, rel=1e-4)

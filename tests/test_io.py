@@ -1,4 +1,4 @@
-"""Snapshot (ecosystem.md section 1.7, 2.6) and .ev file I/O."""
+"""Snapshot (the dual-view layout and restart dumps of docs/design.md) and .ev file I/O."""
 from __future__ import annotations
 
 import astropy.units as u

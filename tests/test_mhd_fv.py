@@ -5,10 +5,10 @@ The solver is checked against truths from outside itself:
 * B = 0: the Sod tube against the exact Riemann solver ``starsph.exact.riemann`` (Toro 2009,
   ch. 4), with ~first-order L1 convergence (discontinuities).
 * Ryu & Jones (1995) test 2a against the exact plateau states of Dai & Woodward (1994, JCP 111,
-  354, tables Ia/Ib; /work/shared/reference/validation.md sect. 2.2). This also fixes the field
+  354, tables Ia/Ib, as hard-coded in Athena++'s src/pgen/shock_tube.cpp). This also fixes the field
   convention: the code (magnetic pressure B^2/2) must be fed B = (2, 3.6, 2)/sqrt(4 pi).
 * Brio & Wu (1988, JCP 75, 400) features: plateau values and wave positions at t = 0.1 as
-  digitised from their fig. 2 (SPLASH ``exact_mhdshock``, validation.md sect. 2.1; these are
+  digitised from their fig. 2 (SPLASH ``src/exact_mhdshock.f90``, case 1; these are
   "ruler and pencil" values, hence the loose tolerances), and self-convergence to the stored
   10^4-cell reference.
 * Circularly polarised Alfven wave (an exact nonlinear solution; e.g. Toth 2000, JCP 161, 605):
@@ -152,7 +152,7 @@ def _jump_position(x, f, a, b):
     return 0.5 * (xs[k] + xs[k + 1])
 
 
-# Brio & Wu (1988) fig. 2 at t = 0.1, as digitised in SPLASH exact_mhdshock (validation.md 2.1):
+# Brio & Wu (1988) fig. 2 at t = 0.1, as digitised in SPLASH src/exact_mhdshock.f90 (case 1):
 # (x, quantity, value, relative tolerance). The digitised P = 0.447 behind the left fast
 # rarefaction is inconsistent with the isentrope P = rho^2 through rho = 0.676 (0.457, which the
 # solver gives), hence 3 %; the digitised B_y values (2.1, -1.9, -3.25)/sqrt(4 pi) are good to ~2 %.

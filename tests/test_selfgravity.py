@@ -3,7 +3,7 @@
 Pressureless collapse of a uniform sphere: every mass shell follows r/r0 = cos^2(beta) with
 t/t_ff = (2/pi)(beta + sin(2 beta)/2), t_ff = sqrt(3 pi/(32 G rho)) (e.g. Hunter 1962).
 Evrard (1988) collapse: energy conservation with the grad-softening term, and the energy
-curves against a converged 1D Lagrangian solution (reference/validation.md section 1.5).
+curves against a converged 1D Lagrangian solution (described in starsph/problems/evrard.py).
 """
 import math
 

@@ -15,7 +15,8 @@ if [[ -f "$stamp" && "$(cat "$stamp")" == "$want" ]]; then
     exit 0                                    # already installed from these very files
 fi
 
-# PETSc's configure needs BLAS/LAPACK and cannot download one (DESIGN.md section 5).
+# PETSc's configure needs an installed BLAS/LAPACK; fetching one needs network access at build
+# time (PETSc installation docs, petsc.org/release/install/; docs/design.md, Environment notes).
 if ! ldconfig -p | grep -q 'liblapack\.so '; then
     if [[ $(id -u) -eq 0 ]]; then
         echo "[setup] installing Debian's liblapack-dev (BLAS/LAPACK for PETSc)"

@@ -1,10 +1,11 @@
 """Physical quantities in a config: a number (code units), a string such as ``"0.1 pc"``, or a
 ``{value, unit}`` mapping.
 
-``QuantityType(dims)`` is an annotated type for pydantic (ecosystem.md section 2.3). A validated
-value stays a ``float`` (code units) or a scalar ``astropy.units.Quantity``. It is serialised to
-JSON/YAML as the number or as a string with units. :func:`to_code` turns either into a code-unit
-float. ``dims`` = (length, mass, time) exponents, or :data:`TEMPERATURE` (kelvin).
+``QuantityType(dims)`` is an annotated type for pydantic (docs/design.md, Configuration). A
+validated value stays a ``float`` (code units) or a scalar ``astropy.units.Quantity``. It is
+serialised to JSON/YAML as the number or as a string with units. :func:`to_code` turns either
+into a code-unit float. ``dims`` = (length, mass, time) exponents, or :data:`TEMPERATURE`
+(kelvin).
 """
 from __future__ import annotations
 

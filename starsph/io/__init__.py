@@ -3,7 +3,7 @@
 * :mod:`starsph.io.snapshot`: the dual-view HDF5 snapshot (Phantom-style ``/header``,
   ``/particles``, ``/sinks`` plus GADGET-style ``/Header``, ``/Units``, ``/PartType0``,
   ``/PartType5`` made of hard links), written atomically and read back bitwise for restarts
-  (``reference/ecosystem.md`` sections 1.7 and 2.6).
+  (docs/design.md, Field registry and snapshots; Restarts).
 * :mod:`starsph.io.evfile`: Phantom-compatible ``.ev`` ASCII time series.
 """
 from .evfile import EvFile, read_ev

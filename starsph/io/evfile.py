@@ -1,4 +1,4 @@
-"""Phantom-compatible ``.ev`` time series (``reference/ecosystem.md`` section 1.7).
+"""Phantom-compatible ``.ev`` time series (Phantom's ``src/main/evwrite.F90``).
 
 The format is Phantom's ``evwrite``: one header line ``#`` followed by, per column,
 `` [NN label]  `` with a two-digit column number and the label right-aligned in 11 characters

@@ -1,6 +1,7 @@
 """Dual-view HDF5 snapshots: write atomically, read back bitwise, inspect.
 
-One file, two views of the same data (``reference/ecosystem.md`` section 1.7, layout version 1):
+One file, two views of the same data (layout version 1; docs/design.md, Field registry and
+snapshots):
 
 * Phantom-style view: ``/header`` (scalar and 1-D datasets: ``fileident``, ``nparttot``,
   ``massoftype``, ``hfact``, ``udist`` ...), ``/particles/<field>`` (vectors stored (N, 3)) and
@@ -12,9 +13,9 @@ One file, two views of the same data (``reference/ecosystem.md`` section 1.7, la
 
 Every per-particle dataset is generated from :data:`starsph.fields.PARTICLE_FIELDS`.
 ``/starsph_state`` holds the rest of :class:`~starsph.state.SimState` (step, dt_next, exact
-time, box, extras) so that every snapshot is a full restartable dump (section 2.6).  Files are
-written to a hidden temporary file, fsynced and renamed into place, and each dataset carries a
-``checksum_sha256`` attribute so that corruption is detected on reading.
+time, box, extras) so that every snapshot is a full restartable dump (docs/design.md, Restarts).
+Files are written to a hidden temporary file, fsynced and renamed into place, and each dataset
+carries a ``checksum_sha256`` attribute so that corruption is detected on reading.
 """
 from __future__ import annotations
 
@@ -52,7 +53,7 @@ TYPE_ATTR = "python_type"        # how a /starsph_state or /header value maps ba
 MAX_ATTRIBUTE_BYTES = 60_000     # HDF5 compact attributes are limited to 64 kB
 SNAPSHOT_SUFFIX = ".h5"
 
-# Sink columns under their Phantom names (xyzmh_ptmass labels, ecosystem.md section 1.7).
+# Sink columns under their Phantom names (``xyzmh_ptmass_label`` in Phantom's src/main/part.F90).
 # Candidates to move into starsph.fields once a SinkSet exists.
 SINK_FIELDS: tuple[Field, ...] = (
     Field("xyz", 3, "float64", (1, 0, 0), "sink position", True, "Coordinates", "cm"),
@@ -72,7 +73,8 @@ SINK_FIELDS: tuple[Field, ...] = (
 SINK_FIELD_BY_NAME = {f.name: f for f in SINK_FIELDS}
 REQUIRED_SINK_KEYS = ("xyz", "vxyz", "m", "h")
 
-# Written when state.header lacks them, because plonk requires them (section 1.3).
+# Written when state.header lacks them, because plonk requires them (its Phantom-HDF5 reader,
+# src/plonk/snap/readers/phantom.py in dmentipl/plonk).
 PHANTOM_HEADER_DEFAULTS = {"hfact": 1.2, "gamma": 1.0, "ieos": 1, "polyk": 0.0}
 RESERVED_HEADER_NAMES = frozenset({
     "fileident", "nparttot", "ntypes", "npartoftype", "nblocks", "massoftype", "nptmass",
@@ -95,7 +97,8 @@ class SnapshotError(ValueError):
 
 
 def _bytes(text: str) -> np.bytes_:
-    """Fixed-length byte string (yt calls ``.decode()`` on string attributes, section 1.5)."""
+    """Fixed-length byte string (yt's GADGET frontend calls ``.decode()`` on string attributes,
+    yt/frontends/gadget/data_structures.py)."""
     return np.bytes_(text.encode("utf-8"))
 
 
@@ -165,7 +168,7 @@ def _unit_string(field: Field) -> str:
 
 
 def _write_unit_attributes(ds: h5py.Dataset, field: Field, units: CodeUnits) -> None:
-    """SWIFT-style per-dataset unit attributes (section 1.7)."""
+    """Per-dataset unit attributes as SWIFT writes them (SWIFTSIM/SWIFT src/distributed_io.c)."""
     lexp, mexp, texp = _dim_exponents(field.dims)
     ds.attrs["units"] = _bytes(_unit_string(field))
     ds.attrs["cgs_conversion_factor"] = float(_cgs_factor(units, field.dims))
@@ -370,7 +373,8 @@ def _write_root_attributes(f: h5py.File, state: SimState) -> None:
 
 
 def _write_phantom_header(f: h5py.File, state: SimState, nsinks: int) -> list[str]:
-    """``/header`` datasets (section 1.7 table); returns state.header keys stored elsewhere."""
+    """``/header`` datasets (Phantom's names; docs/design.md); returns state.header keys stored
+    elsewhere."""
     p = state.particles
     n = p.n
     g = f.create_group("header")
@@ -512,7 +516,8 @@ def _write_gadget_view(f: h5py.File, state: SimState, sinks_on_disk: dict) -> No
 
 
 def _write_state_group(f: h5py.File, state: SimState, header_elsewhere: list[str]) -> None:
-    """``/starsph_state``: everything of SimState that is not a particle field (section 2.6)."""
+    """``/starsph_state``: everything of SimState that is not a particle field (docs/design.md,
+    Restarts)."""
     g = f.create_group("starsph_state")
     _write_value(g, "time", float(state.time))
     _write_value(g, "step", int(state.step))
@@ -770,7 +775,7 @@ def _python_scalar(value):
 
 
 class Snapshot:
-    """A snapshot opened for analysis (section 1.7 layout).
+    """A snapshot opened for analysis (the dual-view layout of the module docstring).
 
     ``snap["rho"]`` is the code-unit array as stored (vectors (N, 3)), read lazily and checked
     against its checksum; ``snap.quantity("rho")`` is the same as an astropy Quantity in cgs.
@@ -854,7 +859,7 @@ def load_snapshot(path) -> Snapshot:
 
 
 def snapshot_path(directory, name: str, index: int) -> Path:
-    """``<directory>/<name>_<NNNNN>.h5`` (Phantom's numbering, section 1.7)."""
+    """``<directory>/<name>_<NNNNN>.h5`` (Phantom's dump numbering)."""
     if int(index) < 0:
         raise ValueError(f"snapshot index must be >= 0, got {index}")
     return Path(directory) / f"{name}_{int(index):05d}{SNAPSHOT_SUFFIX}"

@@ -1,8 +1,11 @@
 """Evrard (1988) collapse of a cold gas sphere: a test of self-gravity with hydrodynamics.
 
 rho(r) = M/(2 pi R^2 r) (M(r) = M r^2/R^2), u = 0.05 GM/R, at rest, gamma = 5/3, G = M = R = 1.
-The energies against time are compared with a converged 1D spherical Lagrangian solution
-(../shared/reference/validation.md section 1.5: von Neumann-Richtmyer scheme, 1200 shells).
+The energies against time are compared with a 1D spherical Lagrangian solution computed for
+starsph: a von Neumann-Richtmyer scheme with the enclosed mass's gravity, artificial viscosity
+q = rho (2 du^2 - 0.5 c_s du) and 1200 log-spaced shells, which keeps the total energy to
+7e-4 by t = 3; resolutions of 300-2000 shells agree to a few per cent up to the bounce
+(t ~ 1.1) and by up to ~30 % after it (docs/validation.md).
 """
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ from ..particles import ParticleSet
 from ..state import SimState
 from ._report import pyplot
 
-# t, E_kin, E_th, E_pot of the 1200-shell 1D solution (validation.md section 1.5)
+# t, E_kin, E_th, E_pot of the 1200-shell 1D solution (see the module docstring)
 REFERENCE = np.array([
     (0.0, 0.000, 0.050, -0.667), (0.2, 0.017, 0.051, -0.685), (0.4, 0.075, 0.060, -0.752),
     (0.6, 0.207, 0.120, -0.944), (0.7, 0.308, 0.231, -1.156), (0.8, 0.407, 0.464, -1.487),

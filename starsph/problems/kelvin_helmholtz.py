@@ -3,7 +3,9 @@
 
 Equal-mass particles: a uniform lattice in (x, s, z) is stretched along y so that the number
 density follows rho(y) (s = cumulative mass fraction).  The seed is v_y = A sin(4 pi x); the
-mode amplitude M(t) of McNally et al. eqs. 10-13 grows at sigma = 2.83 (validation.md 1.3).
+mode amplitude M(t) of McNally et al. eqs. 10-13 grows at sigma = 2.83 (the most unstable mode
+of this profile at k = 4 pi, from a compressible inviscid linear-stability eigenvalue solve
+computed for starsph).
 """
 from __future__ import annotations
 

@@ -2,7 +2,8 @@
 
 Energy ``E_blast`` is deposited as heat with cubic-spline weights among the particles within
 ``r_blast_cells`` lattice spacings of the centre; the shock radius follows
-R_s = xi0 (E t^2 / rho0)^(1/5) (xi0 = 1.15167 for gamma = 5/3, validation.md section 1.2).
+R_s = xi0 (E t^2 / rho0)^(1/5) (xi0 = 1.15167 for gamma = 5/3, the classical value, from
+:func:`starsph.exact.sedov.sedov_xi0`).
 """
 from __future__ import annotations
 

@@ -63,7 +63,8 @@ def exact_profiles(cfg, x, t):
 
 
 def l1_errors(snap, cfg) -> dict:
-    """L1 errors of rho, v_x, P over the central half of the tube (validation.md section 1.1)."""
+    """L1 errors of rho, v_x, P over the central half of the tube against the exact Riemann
+    solution (Toro 2009, ch. 4; :mod:`starsph.exact.riemann`)."""
     x = snap["xyz"][:, 0]
     sel = np.abs(x - cfg.problem.x_interface) < 0.25 * cfg.problem.length
     rho_ex, v_ex, p_ex = exact_profiles(cfg, x[sel], snap.time)

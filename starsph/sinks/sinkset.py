@@ -30,7 +30,7 @@ SCALARS = ("m", "r_acc", "h_soft", "macc", "t_form", "dm_window", "t_window", "m
 VECTORS = ("xyz", "vxyz", "spin")
 
 # SinkSet attribute -> column name in the dict that io.snapshot.write_snapshot takes
-# (xyzmh_ptmass names of Phantom, reference/ecosystem.md section 1.7; the last three are
+# (Phantom's names, ``xyzmh_ptmass_label`` in src/main/part.F90; the last three are
 # starsph extras, written by the snapshot module without unit attributes).
 SNAPSHOT_NAMES = {
     "xyz": "xyz", "vxyz": "vxyz", "m": "m", "r_acc": "h", "h_soft": "hsoft",
