@@ -1,6 +1,6 @@
 """Run a configured problem: initial conditions, the time loop, outputs, restarts, the report.
 
-Outputs in the run directory (Phantom conventions, ecosystem.md section 1.7):
+Outputs in the run directory (Phantom's conventions; docs/design.md, Field registry and snapshots):
 ``<name>_NNNNN.h5`` snapshots every ``time.dt_output`` (each a full, restartable dump written
 atomically), the ``<name>01.ev`` time series, ``<name>.log`` (written by the CLI) and the
 problem's PNG figures.

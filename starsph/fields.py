@@ -4,7 +4,7 @@ Each :class:`Field` says how an array is stored in memory (``ParticleSet``), wha
 in the Phantom-style view (``/particles``) and the GADGET-style view (``/PartType0``) of a
 snapshot, its physical dimension (exponents of length, mass, time in code units), its on-disk
 dtype, and whether a restart needs it.  Readers, writers, ``starsph info`` and the docs table
-are all generated from :data:`PARTICLE_FIELDS` (ecosystem.md section 3.5, lesson 1).
+are all generated from :data:`PARTICLE_FIELDS` (docs/design.md, Field registry and snapshots).
 """
 from __future__ import annotations
 

@@ -65,7 +65,7 @@ def test_preset_numbers_are_phantoms(ieos8):
     assert d["rho_breaks_cgs"] == pytest.approx(PHANTOM_BREAKS, rel=1e-12)
     assert d["gammas"] == pytest.approx(PHANTOM_GAMMAS, rel=1e-15)
     assert ieos8.mu == 2.381                         # Phantom eos.f90 gmw default
-    # c_s at 10 K for mu = 2.381: 1.862e4 cm/s (reference/validation.md section 5.1, mu = 2.38)
+    # c_s = sqrt(k_B T / (mu m_H)) at 10 K for mu = 2.381: 1.862e4 cm/s
     assert d["cs0_cgs"] == pytest.approx(cs_iso_cgs(10.0, 2.381), rel=1e-12)
     assert d["cs0_cgs"] == pytest.approx(1.862e4, rel=1e-3)
 
@@ -131,7 +131,7 @@ def test_isothermal_regime_gives_configured_cs_and_10K():
         _, c = cgs_eval(table, rho_cgs)
         assert c == pytest.approx(cs_iso_cgs(10.0, mu), rel=1e-12)
         assert table.temperature(rho_cgs / UNITS.udens) == pytest.approx(10.0, rel=1e-12)
-    # reference/validation.md section 5.1: c_s(10 K, mu = 2.46) = 1.832e4 cm/s
+    # sqrt(k_B 10 K / (2.46 m_H)) = 1.832e4 cm/s
     # (Bate, Bonnell & Bromm 2003 quote 1.84e4 cm/s for their cloud)
     bbb = barotropic_preset("bate_bonnell_bromm_2003", UNITS)
     assert bbb.cs0 * UNITS.uvel == pytest.approx(1.832e4, rel=1e-3)
@@ -139,7 +139,8 @@ def test_isothermal_regime_gives_configured_cs_and_10K():
 
 
 def test_bbb03_temperature_above_break():
-    """T = 10 K (rho / 1e-13)^(2/5): 63.1 K at 1e-11 g/cm^3 (validation.md section 5.1)."""
+    """T = 10 K (rho / 1e-13)^(2/5): 63.1 K at 1e-11 g/cm^3 (the two-piece form of Bate,
+    Bonnell & Bromm 2003, MNRAS 339, 577, section 2)."""
     bbb = barotropic_preset("bate_bonnell_bromm_2003", UNITS)
     rho = np.array([1e-11, 1e-9]) / UNITS.udens
     T = bbb.temperature(rho)

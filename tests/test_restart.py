@@ -1,4 +1,5 @@
-"""Bitwise restarts (ecosystem.md section 2.6, REBOUND-style).
+"""Bitwise restarts, tested as REBOUND tests its Simulationarchive (one run against a stopped
+and restarted one: rebound/tests/test_simulationarchive.py in hannorein/rebound).
 
 A run stopped at an output time and continued from its snapshot must end with exactly the
 same restart fields, time and step as the run that never stopped, and the same ``.ev`` time

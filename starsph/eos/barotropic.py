@@ -25,7 +25,8 @@ Three forms, chosen by ``form`` (an int in the jitted pass, a name in Python):
 ``smooth_sqrt`` (2)
     P = c_s0^2 rho [1 + (rho/rho_c)^(2(gamma - 1))]^(1/2), the smooth form common in
     protostellar-collapse tests (for gamma = 5/3 the factor is [1 + (rho/rho_c)^(4/3)]^(1/2);
-    listed in reference/validation.md section 5.1).  One break and one exponent.
+    no single primary source is attached to it here, and no preset uses it; docs/physics.md).
+    One break and one exponent.
 
 Sound speed.  The pass returns the barotropic sound speed c_s^2 = dP/drho, the speed of sound
 waves in a fluid whose pressure follows P(rho), and the speed that belongs in the signal

@@ -28,7 +28,7 @@ Energies of the clump (members a, b; centre-of-mass position and velocity x_cm, 
   clump's angular momentum.  It equals E_kin for rigid rotation (about any axis), is
   invariant under rotations of the frame, and never exceeds E_kin (the rigid rotation is the
   least-energy velocity field with that L; pseudo-inverse for a degenerate I).  Phantom
-  instead builds E_rot from three per-axis components (reference/phantom.md, creation).
+  instead builds E_rot from three per-axis components (``ptmass_create``, src/main/ptmass.F90).
 * E_th: ``thermal="virial"`` (default) E_th = (3/2) sum m P/rho, the thermal term of the
   virial theorem (2 E_th = 3 int P dV; e.g. Chandrasekhar & Fermi 1953, ApJ 118, 116;
   McKee & Ostriker 2007, ARA&A 45, 565, eq. 3), whatever the EOS.  BBP95's alpha <= 1/2 is
@@ -36,7 +36,8 @@ Energies of the clump (members a, b; centre-of-mass position and velocity x_cm, 
   specific internal energy, E_th = sum m u: Phantom's choice, which for a barotropic EOS
   (u = (P/rho)/(gamma - 1)) is 10 P/rho per unit mass at gamma = 1.1 and infinite at
   gamma = 1, the likely reason its 1.2e4-particle collapse never forms a sink
-  (reference/phantom.md section 2.4; DESIGN.md section 2).
+  (``ptmass_create`` in Phantom's src/main/ptmass.F90; that SETUP=jet run, 12 043 particles,
+  failed all 156 creation attempts; docs/physics.md).
 * E_mag = sum m |B|^2 / (2 rho) (mu_0 = 1, ideal MHD; the volume term of the magnetic virial
   energy, surface terms neglected).
 
