@@ -16,12 +16,13 @@ from pathlib import Path
 
 import numba
 
-from .config import TIME, config_from_text, resolved_yaml, to_code
+from .config import TIME, resolved_yaml, restart_config, to_code
 from .integrate import Simulation, SimulationError
 from .io.evfile import EvFile
 from .io.snapshot import find_snapshots, latest_valid_snapshot, read_snapshot, snapshot_path, write_snapshot
 from .physics import Physics
 from .problems import problem_module
+from .units import Clock
 
 log = logging.getLogger("starsph")
 
@@ -37,6 +38,7 @@ class RunResult:
     figures: list = field(default_factory=list)
     steps: int = 0
     wall: float = 0.0
+    stopped: bool = False           # ended early by stop_requested (resumable with --restart)
 
 
 def set_threads(threads):
@@ -62,8 +64,13 @@ def _output_times(t_end, dt_out):
     return times
 
 
-def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = None) -> RunResult:
-    """Evolve ``cfg`` to ``time.t_end``, writing everything into ``out_dir``."""
+def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = None,
+        stop_requested=None) -> RunResult:
+    """Evolve ``cfg`` to ``time.t_end``, writing everything into ``out_dir``.
+
+    ``stop_requested``: an optional callable, called after each snapshot; when it returns
+    true the run ends there (``result.stopped``, no report), to be continued with a restart.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     set_threads(cfg.numerics.threads)
@@ -100,8 +107,8 @@ def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = 
         sim.initialise()            # derivatives come from the snapshot; this restores the rest
         index = int(restart_from.stem.rsplit("_", 1)[1])
         removed = ev.truncate_after(state.time)
-        log.info("restarting %s from %s at t = %.6g (step %d; %d later .ev rows dropped)",
-                 cfg.name, restart_from.name, state.time, state.step, removed)
+        log.info("restarting %s from %s at %s (step %d; %d later .ev rows dropped)",
+                 cfg.name, restart_from.name, Clock(units).time(state.time), state.step, removed)
     state = sim.state
     sink_log = None
     if sim.phys.sinks:
@@ -110,11 +117,14 @@ def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = 
         sink_log.truncate_after(state.time)
     outputs = [t for t in _output_times(t_end, dt_out) if t > state.time * (1 + 1e-14)]
     show = sys.stderr.isatty() if progress is None else progress
+    clock = Clock(units)
+    tf = clock.time_factor
     bar = None
     if show and cfg.output.progress:
         from tqdm import tqdm
-        bar = tqdm(total=t_end, initial=state.time, unit="t", desc=cfg.name,
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}{postfix}]")
+        bar = tqdm(total=t_end * tf, initial=state.time * tf, unit="t", desc=cfg.name,
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} "
+                              + clock.time_unit + " [{elapsed}<{remaining}{postfix}]")
     wall0 = _time.perf_counter()
     steps0 = state.step
     max_steps = cfg.time.max_steps
@@ -143,14 +153,24 @@ def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = 
                         state.sinks.close_mdot_window(state.time)
                         sink_log.append(state.time, state.sinks, sync=landing)
                 if bar is not None:
-                    bar.update(state.time - t_before)
-                    bar.set_postfix_str(f"step {state.step}, dt {state.dt_next:.3g}", refresh=False)
+                    bar.update((state.time - t_before) * tf)
+                    bar.set_postfix_str(f"step {state.step}, "
+                                        f"{clock.density(float(state.particles.rho.max()))}",
+                                        refresh=False)
                 elif state.step % 50 == 0:
-                    log.info("step %d  t = %.6g  dt = %.3g", state.step, state.time, state.dt_next)
+                    log.info("step %d  %s  dt = %.3g  %s", state.step, clock.time(state.time),
+                             state.dt_next * tf, clock.density(float(state.particles.rho.max())))
             index += 1
             path = write_snapshot(snapshot_path(out_dir, cfg.name, index), state)
             result.snapshots.append(path)
-            log.info("t = %.6g: wrote %s (step %d)", state.time, path.name, state.step)
+            sinks = state.sinks.n if state.sinks is not None else 0
+            log.info("%s: wrote %s (step %d, %s%s)", clock.time(state.time), path.name,
+                     state.step, clock.density(float(state.particles.rho.max())),
+                     f", {sinks} sink(s)" if sim.phys.sinks else "")
+            if stop_requested is not None and stop_requested() and t_out != outputs[-1]:
+                log.info("stop requested: run stopped after %s", path.name)
+                result.stopped = True
+                return _finish(cfg, sim, result, bar, wall0, steps0, ev, report=False)
     except SimulationError as exc:
         if bar is not None:
             bar.close()
@@ -159,7 +179,7 @@ def run(cfg, out_dir, restart_from: Path | None = None, progress: bool | None = 
     return _finish(cfg, sim, result, bar, wall0, steps0, ev)
 
 
-def _finish(cfg, sim, result, bar, wall0, steps0, ev):
+def _finish(cfg, sim, result, bar, wall0, steps0, ev, report=True):
     if bar is not None:
         bar.close()
     ev.close()
@@ -169,7 +189,7 @@ def _finish(cfg, sim, result, bar, wall0, steps0, ev):
     if result.steps and result.wall > 0:
         log.info("%d steps in %.1f s: %.3g particle-updates/s", result.steps, result.wall,
                  n * result.steps / result.wall)
-    result.figures = problem_module(cfg.problem.type).report(result.out_dir, cfg)
+    result.figures = problem_module(cfg.problem.type).report(result.out_dir, cfg) if report else []
     for fig in result.figures:
         log.info("figure: %s", fig)
     return result
@@ -192,5 +212,5 @@ def restart(out_dir, overrides=()) -> RunResult:
     if latest is None:
         raise FileNotFoundError(f"no valid snapshot to restart from in {out_dir}")
     state = read_snapshot(latest)
-    cfg = config_from_text(state.config_yaml, source=str(latest), overrides=overrides)
+    cfg = restart_config(state.config_yaml, source=str(latest), overrides=overrides)
     return run(cfg, out_dir, restart_from=latest)

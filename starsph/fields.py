@@ -47,13 +47,17 @@ PARTICLE_FIELDS: tuple[Field, ...] = (
     Field("axyz", 3, "float64", (1, 0, -2), "acceleration at the last force evaluation", True, None, "cm s-2"),
     Field("dudt", 1, "float64", (2, 0, -3), "du/dt at the last force evaluation", True, None, "erg g-1 s-1"),
     Field("rho", 1, "float64", (-3, 1, 0), "SPH density", False, "Density", "g cm-3"),
-    Field("omega", 1, "float64", (0, 0, 0), "grad-h term Omega (Price & Monaghan 2004b)", False),
-    Field("pressure", 1, "float64", (-1, 1, -2), "gas pressure", False, None, "dyn cm-2", "float32"),
+    Field("omega", 1, "float64", (0, 0, 0), "grad-h term Omega (Price & Monaghan 2004b); "
+          "read by neighbours on their later individual steps", True),
+    Field("pressure", 1, "float64", (-1, 1, -2), "gas pressure", False, None, "dyn cm-2"),
     Field("cs", 1, "float64", (1, 0, -1), "sound speed", False, None, "cm s-1", "float32"),
     Field("divv", 1, "float64", (0, 0, -1), "velocity divergence (predicts the next h)", True, None, "s-1"),
     Field("curlvxyz", 3, "float64", (0, 0, -1), "velocity curl", False, None, "s-1", "float32"),
     Field("poten", 1, "float64", (2, 0, -2), "gravitational potential per unit mass (G = 1)",
-          False, "Potential", "erg g-1", "float32", feature="gravity"),
+          False, "Potential", "erg g-1", feature="gravity"),
+    Field("zeta", 1, "float64", (5, -1, -2), "grad-softening term zeta (Price & Monaghan "
+          "2007 eq. 27, G x length^2), read by neighbours on their later steps", True,
+          None, "cm5 g-1 s-2", feature="gravity"),
     Field("temperature", 1, "float64", TEMPERATURE_DIMS, "gas temperature mu m_H P/(rho k_B)",
           False, "Temperature", "K", "float32", feature="temperature"),
     # -- individual (block) timesteps: bin, start and end tick of the current step, allowed dt

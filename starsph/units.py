@@ -88,3 +88,39 @@ class CodeUnits:
     def to_quantity(self, value, dims: tuple) -> u.Quantity:
         """Attach cgs units to a code-unit value or array."""
         return (value * self.cgs_factor(dims)) * self.cgs_unit(dims)
+
+
+YEAR_S = constants.year
+
+
+@dataclass(frozen=True)
+class Clock:
+    """How a run shows its time and peak density: Myr and g cm^-3 when the code units are
+    astrophysical (time unit of a year or more), plain code units otherwise (e.g. Sod)."""
+
+    units: CodeUnits
+
+    @property
+    def physical(self) -> bool:
+        return self.units.utime >= YEAR_S
+
+    @property
+    def time_factor(self) -> float:
+        return self.units.utime / (1e6 * YEAR_S) if self.physical else 1.0
+
+    @property
+    def time_unit(self) -> str:
+        return "Myr" if self.physical else "(code)"
+
+    def time(self, t: float) -> str:
+        return f"t = {t * self.time_factor:.5g} {self.time_unit}"
+
+    def mass(self, m: float) -> str:
+        if self.physical:
+            return f"{m * self.units.umass / constants.solar_mass:.4g} Msun"
+        return f"{m:.4g}"
+
+    def density(self, rho: float) -> str:
+        if self.physical:
+            return f"rho_max = {rho * self.units.udens:.3g} g/cm3"
+        return f"rho_max = {rho:.4g}"

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from starsph.eos.barotropic import (PIECEWISE, PRESETS, SMOOTH_SQRT, SMOOTH_SUM,
-                                    BarotropicTable, barotropic_pass, barotropic_preset,
-                                    barotropic_temperature)
+                                    BarotropicTable, barotropic_internal_energy, barotropic_pass,
+                                    barotropic_preset, barotropic_temperature)
 from starsph.units import CodeUnits
 
 # the BBB03 / Price & Bate cloud's natural units (Phantom's setup_cluster: 0.1 pc, 1 Msun)
@@ -250,26 +250,28 @@ def test_form_constants_are_distinct():
 
 
 # ------------------------------------------------------------------------------------------
-# warm medium (Phantom's rhocrit0 / polyk2 branch, here joined by a pressure plateau)
+# warm medium (Phantom's rhocrit0 / polyk2 branch: a log-linear ramp in P/rho over a factor 2)
 # ------------------------------------------------------------------------------------------
 def test_warm_medium_is_in_pressure_equilibrium_with_the_cold_gas():
-    """A 300 K medium below 1e-20 g/cm3 and the 10 K gas at 3e-19 g/cm3 have one pressure;
-    P is continuous and non-decreasing, T is 300 K in the medium and 10 K in the cold gas."""
+    """A 300 K medium below 1e-20 g/cm3 joined to 10 K gas from 2e-20 g/cm3 on: T is 300 K
+    below, 10 K above, log-linear in rho between (so sqrt(300 x 10) K at sqrt(2) 1e-20); P
+    is continuous, and a medium at 5e-21 has the pressure of 10 K gas 30 times denser."""
     t = BarotropicTable.from_temperature(10.0, [1e-14 / UNITS.udens], [1.4], mu=2.46,
                                          units=UNITS, warm=(300.0, 1e-20 / UNITS.udens))
     cs_w, rho_w, rho_cold = t.warm
-    assert rho_cold * UNITS.udens == pytest.approx(3e-19, rel=1e-12)      # 1e-20 x 300/10
-    rho = np.geomspace(1e-22, 1e-15, 400)
+    assert rho_cold * UNITS.udens == pytest.approx(2e-20, rel=1e-12)      # Phantom's factor 2
+    code = lambda rho: np.array(rho) / UNITS.udens
+    temps = t.temperature(code([1e-21, 9.99e-21, np.sqrt(2) * 1e-20, 2.001e-20, 1e-17]))
+    assert temps == pytest.approx([300.0, 300.0, np.sqrt(3000.0), 10.0, 10.0], rel=1e-9)
+    for edge in (1e-20, 2e-20):                    # P continuous at both ends of the ramp
+        below, above = cgs_eval(t, [edge * (1 - 1e-12), edge])[0]
+        assert above == pytest.approx(below, rel=1e-10)
+    p_medium, p_cloud = cgs_eval(t, [5e-21, 1.5e-19])[0]
+    assert p_medium == pytest.approx(p_cloud, rel=1e-12)
+    rho = np.geomspace(1.001e-20, 1.999e-20, 50)
     p, c = cgs_eval(t, rho)
-    assert np.all(np.diff(p) >= 0.0)
-    p_eq = cs_iso_cgs(300.0, 2.46) ** 2 * 1e-20
-    assert cgs_eval(t, [1e-20])[0][0] == pytest.approx(p_eq, rel=1e-12)
-    assert cgs_eval(t, [3e-19])[0][0] == pytest.approx(p_eq, rel=1e-12)
-    plateau = (rho > 1e-20) & (rho < 3e-19)
-    assert np.allclose(p[plateau], p_eq, rtol=1e-12)
-    assert np.allclose(c[plateau], np.sqrt(p_eq / rho[plateau]), rtol=1e-12)   # sqrt(P/rho)
-    temps = t.temperature(np.array([1e-21, 1e-17]) / UNITS.udens)
-    assert temps == pytest.approx([300.0, 10.0], rel=1e-12)
+    assert np.all(np.diff(p) < 0.0)                 # the thermally unstable band
+    assert np.allclose(c, np.sqrt(p / rho), rtol=1e-12)                # signal speed sqrt(P/rho)
     assert t.sound_speed(np.array([1e-21 / UNITS.udens]))[0] * UNITS.uvel == pytest.approx(
         cs_iso_cgs(300.0, 2.46), rel=1e-12)
 
@@ -280,4 +282,21 @@ def test_warm_medium_errors():
                                          units=UNITS, warm=(5.0, 1e-20 / UNITS.udens))
     with pytest.raises(ValueError, match="first transition"):
         BarotropicTable.from_temperature(10.0, [1e-14 / UNITS.udens], [1.4], mu=2.46,
-                                         units=UNITS, warm=(1e4, 1e-16 / UNITS.udens))
+                                         units=UNITS, warm=(1e4, 6e-15 / UNITS.udens))
+
+
+def test_internal_energy_follows_the_current_state():
+    """sinks.thermal_term internal reads u = (P/rho)/(gamma - 1) of the gas as it is now (an
+    adiabat through the current state where gamma > 1, 3/2 P/rho where isothermal or on the
+    warm ramp), so it changes as the gas is compressed; it used to keep the initial u."""
+    t = BarotropicTable.from_temperature(10.0, [1e-14 / UNITS.udens, 1e-10 / UNITS.udens],
+                                         [1.4, 1.1], mu=2.381, units=UNITS,
+                                         warm=(300.0, 1e-20 / UNITS.udens))
+    rho = np.array([1e-22, 1.5e-20, 1e-18, 1e-12, 1e-8]) / UNITS.udens
+    p, _ = t.evaluate(rho)
+    got = barotropic_internal_energy(rho, p, t.rho_breaks, t.gammas, t.form_id)
+    ponrho = p / rho
+    want = ponrho * np.array([1.5, 1.5, 1.5, 1 / 0.4, 1 / 0.1])
+    assert got == pytest.approx(want, rel=1e-14)
+    assert got[0] / got[2] == pytest.approx(30.0, rel=1e-12)     # 300 K against 10 K
+    assert got[3] > 1.5 * t.cs0**2 * 10               # heated gas: far above the initial u

@@ -161,3 +161,27 @@ def test_json_schema_and_pickle():
     cfg = config_from_text(SOD + "time: {t_end: 1 Myr}\n")
     assert pickle.loads(pickle.dumps(cfg)) == cfg
     assert math.isclose(cfg.time.resolved_dt_output.to_value(u.Myr), 0.1)
+
+
+def test_duplicate_keys_are_refused_with_their_lines():
+    msg = error_of("name: first\n" + SOD + "name: second\n")
+    assert "'name' appears twice" in msg and "lines 1 and 4" in msg and msg.startswith("cfg.yaml")
+    msg = error_of(SOD + "time:\n  t_end: 1\n  C_cour: 0.2\n  t_end: 2\n")
+    assert "'t_end' appears twice" in msg and "lines 4 and 6" in msg
+    # the same key in two different mappings is not a duplicate
+    cfg = config_from_text(SOD + "time: {t_end: 0.3}\nmhd: {enabled: false}\ngravity: {enabled: false}\n")
+    assert cfg.time.t_end == 0.3
+
+
+@pytest.mark.parametrize("key, value, expect", [
+    ("time.C_cour", "0", "time.C_cour"), ("time.C_cour", "1.5", "time.C_cour"),
+    ("time.C_cour", ".nan", "time.C_cour"), ("kernel.hfact", "-1", "kernel.hfact"),
+    ("gravity.theta", "0", "gravity.theta"), ("gravity.theta", "2", "gravity.theta"),
+    ("numerics.leaf_size", "1", "numerics.leaf_size"), ("numerics.leaf_size", "1000", "numerics.leaf_size"),
+    ("time.dt_output", "0", "time.dt_output"), ("time.dt_output", "-0.1", "time.dt_output"),
+    ("numerics.threads", "0", "numerics.threads"), ("numerics.threads", "two", "numerics.threads"),
+    ("time.t_end", ".nan", "time.t_end"), ("numerics.tol_h", ".nan", "numerics.tol_h"),
+])
+def test_numeric_ranges_name_the_key(key, value, expect):
+    msg = error_of(SOD, [f"{key}={value}"])
+    assert expect in msg and "invalid configuration" in msg

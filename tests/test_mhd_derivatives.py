@@ -200,3 +200,48 @@ def test_momentum_conserved_without_tensile_correction():
     p = random_state(sim)
     total = np.sum(p.m * p.axyz, axis=1)
     assert np.abs(total).max() < 1e-13 * np.sum(p.m * np.abs(p.axyz))
+
+
+# ----------------------------------------------------------------------------- external field
+BEXT = np.array([0.0, 0.0, 0.02])   # Alfven speed 0.02, well below the flow speed
+AV = 0.1        # v_x = -AV sin(k x): gas converges on x = 0 (mod 1), across B_ext || z
+
+
+def compressing_lattice():
+    """Isothermal lattice with no field of its own, only B_ext along z, and v_x(x) only."""
+    sim, wk = lattice_state(ieos=1, polyk=1e-4, B_external=tuple(BEXT))   # 1: isothermal
+    p = sim.state.particles
+    p.vxyz[0] = -AV * np.sin(K * p.xyz[0])
+    sim.initialise()
+    return sim, wk
+
+
+def test_external_field_alone_is_the_initial_field_and_gets_the_compression_term():
+    sim, wk = compressing_lattice()
+    p = sim.state.particles
+    assert np.array_equal(p.Bxyz, np.broadcast_to(BEXT[:, None], p.Bxyz.shape))
+    # (B.grad)v = B_z dv/dz = 0 exactly, so d(B/rho)/dt = 0 and d(Bevol)/dt = -B_ext div v/rho;
+    # on the lattice SPH's div v is W~(kh) times the exact -AV k cos(kx)
+    expect = -BEXT[2] * wk * (-AV * K * np.cos(K * p.xyz[0])) / p.rho
+    assert max_rel(p.dBevoldt[2], expect) < 1e-3
+    assert np.abs(p.dBevoldt[:2]).max() < 1e-12 * np.abs(expect).max()
+
+
+def test_compression_across_an_external_field_freezes_the_flux():
+    """Compression perpendicular to B: B/rho stays constant for every particle (B ~ rho)."""
+    sim, _ = compressing_lattice()
+    p = sim.state.particles
+    b_over_rho0 = dict(zip(p.iorig, p.Bxyz[2] / p.rho))
+    rho0 = p.rho.copy()
+    t = 0.0
+    while t < 0.6:
+        dt = min(sim.state.dt_next, 0.6 - t)
+        sim.step(dt)
+        t += dt
+    p = sim.state.particles
+    ratio = p.Bxyz[2] / p.rho / np.array([b_over_rho0[i] for i in p.iorig])
+    assert p.rho.max() > 1.4 * rho0.max()                    # measured 1.52
+    # measured 3.2e-4: the summation density and the integrated SPH div v differ slightly;
+    # without the -B_ext div v/rho term B would stay B_ext and the ratio fall to 1/1.52
+    assert np.abs(ratio - 1.0).max() < 1e-3, np.abs(ratio - 1.0).max()
+    assert np.abs(p.Bxyz[:2]).max() < 1e-6 * BEXT[2]

@@ -95,3 +95,32 @@ def test_conservation_in_open_rotating_blast():
         errors.append(abs(g1["etot"] - g0["etot"]) / abs(g0["etot"]))
     assert errors[0] < 3e-4, errors
     assert errors[1] < errors[0] / 2.5, errors        # second-order leapfrog: -> 4x per halving
+
+
+@pytest.mark.parametrize("problem, field, value, what", [
+    ("sod", "u", -1.0, "negative specific energy u for 1 particle(s) (iorig"),
+    ("uniform_box", "vxyz", np.nan, "non-finite vxyz for 1 particle(s) (iorig"),
+])
+def test_unphysical_state_stops_the_run_at_its_last_good_snapshot(make_tiny_config, tmp_path,
+                                                                 monkeypatch, problem, field,
+                                                                 value, what):
+    """Adiabatic or isothermal, a particle with negative u or a NaN velocity stops the run
+    at the next check with a message naming it, and the snapshots before stay the last good."""
+    from starsph.integrate import SimulationError
+    cfg = make_tiny_config(problem)
+    dt_out = cfg.time.resolved_dt_output
+    original = Simulation.step
+
+    def corrupting_step(self, dt):
+        original(self, dt)
+        if self.state.time > 1.2 * dt_out:
+            getattr(self.state.particles, field)[..., 7] = value
+
+    monkeypatch.setattr(Simulation, "step", corrupting_step)
+    with pytest.raises(SimulationError) as info:
+        driver.run(cfg, tmp_path, progress=False)
+    msg = str(info.value)
+    assert "unphysical gas state" in msg and what in msg, msg
+    assert f"the last good snapshot is {tmp_path / (cfg.name + '_00001.h5')}" in msg
+    assert [p.name for p in find_snapshots(tmp_path, cfg.name)] == \
+        [f"{cfg.name}_00000.h5", f"{cfg.name}_00001.h5"]

@@ -105,6 +105,24 @@ def test_restart_with_a_bad_override_changes_nothing(sod_reference, tmp_path):
     assert {p.name: p.read_bytes() for p in run_dir.iterdir()} == before
 
 
+@pytest.mark.parametrize("override, key", [
+    ("kernel.name=quintic", "kernel.name"), ("problem.resolution=24", "problem.resolution"),
+    ("eos.gamma=1.6", "eos.gamma"), ("viscosity.alpha_max=2", "viscosity.alpha_max"),
+    ("name=other", "name"), ("time.individual=true", "time.individual"),
+])
+def test_restart_refuses_overrides_that_change_the_run(sod_reference, tmp_path, override, key):
+    """A restart may change when to stop, what to write, threads and tolerances, nothing else."""
+    run_dir = tmp_path / "run"
+    shutil.copytree(sod_reference, run_dir)
+    (run_dir / "sod_00004.h5").unlink()
+    before = {p.name: p.read_bytes() for p in run_dir.iterdir()}
+    with pytest.raises(ConfigError) as info:
+        driver.restart(run_dir, overrides=[override, "time.t_end=0.3"])
+    assert f"--restart cannot change {key}:" in str(info.value)
+    assert "time.t_end" in str(info.value)            # the message lists what is allowed
+    assert {p.name: p.read_bytes() for p in run_dir.iterdir()} == before
+
+
 def test_restart_skips_a_truncated_newest_snapshot(sod_reference, tmp_path, caplog):
     """A crash while writing sod_00003 (after the .ev rows up to t = 0.2 were written)."""
     run_dir = tmp_path / "crashed"

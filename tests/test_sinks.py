@@ -605,3 +605,56 @@ def test_sink_gas_sums_independent_of_thread_count():
         numba.set_num_threads(nthreads)
     for a, b in zip(ref[:4], one[:4]):
         assert a.tobytes() == b.tobytes()
+
+
+# ============================================================================ periodic box
+BOX = 10.0
+PERIOD = np.array([BOX, BOX, BOX])
+
+
+def wrapped(xyz):
+    """Positions mapped into the box [-5, 5)^3."""
+    return -0.5 * BOX + np.mod(np.asarray(xyz) + 0.5 * BOX, BOX)
+
+
+def test_clump_across_a_face_is_the_same_clump():
+    """The creation test of a clump that straddles the x and y faces of a periodic box gives
+    the energies of the same clump in the box's middle (minimum images about the candidate);
+    without the period its members would be taken 10 apart and the clump would not be one."""
+    c = make_clump()
+    centred = check(c)
+    shift = np.array([[0.5 * BOX - 0.2], [0.5 * BOX - 0.1], [0.0]])
+    edge = dict(c, xyz=np.ascontiguousarray(wrapped(c["xyz"] + shift)))
+    assert np.ptp(edge["xyz"][0]) > 0.8 * BOX                # the clump is split by the faces
+    neigh = neighbours_within(0, edge["xyz"], R_ACC, period=PERIOD)
+    assert set(neigh) == set(neighbours_within(0, c["xyz"], R_ACC))
+    ok, failed, d = check(edge, period=PERIOD)
+    assert ok == centred[0] and failed == centred[1] == ""
+    for key in ("E_grav", "E_kin", "E_rot", "E_th", "alpha_th", "beta_rot"):
+        assert d[key] == pytest.approx(centred[2][key], rel=1e-12, abs=1e-15), key
+    fooled = check(edge)[2]                                   # the open box splits the clump
+    assert abs(fooled["E_grav"]) < 0.8 * abs(centred[2]["E_grav"])
+    sinks = SinkSet()
+    form_sink(sinks, d["members"], edge["xyz"], edge["vxyz"], edge["m"], R_ACC, period=PERIOD)
+    ref = SinkSet()
+    form_sink(ref, centred[2]["members"], c["xyz"], c["vxyz"], c["m"], R_ACC)
+    assert wrapped(sinks.xyz) == pytest.approx(wrapped(ref.xyz + shift), abs=1e-12)
+    # a particle across the face from the new sink is near it: no second sink there
+    assert find_candidate(np.full(1, 2 * RHO_CRIT), RHO_CRIT, xyz=wrapped(sinks.xyz + [[0.3], [0.2], [0]]),
+                          sinks=sinks, r_crit=0.5, period=PERIOD) == -1
+
+
+def test_accretion_across_a_face():
+    """A sink 0.1 inside the +x face accretes gas 0.2 inside the -x face (0.3 away through
+    the face) and moves to the centre of mass of the pair, near the face, not the box middle."""
+    sinks = SinkSet.from_arrays(np.array([[0.5 * BOX - 0.1], [0.0], [0.0]]), np.zeros((3, 1)),
+                                [1.0], [0.5])
+    xg = np.array([[-0.5 * BOX + 0.2, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    vg = np.zeros((3, 2))
+    mg = np.array([0.5, 1e-3])
+    assert accrete(sinks.copy(), xg, vg, mg).indices.tolist() == []       # open box: far
+    res = accrete(sinks, xg, vg, mg, period=PERIOD)
+    assert res.indices.tolist() == [0]
+    # centre of mass (1 x 4.9 + 0.5 x 5.2)/1.5 = 5.0 in the unwrapped frame: on the face
+    assert abs(wrapped(sinks.xyz)[0, 0]) == pytest.approx(0.5 * BOX, abs=1e-12)
+    assert sinks.m[0] == pytest.approx(1.5, rel=1e-15)

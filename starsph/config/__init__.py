@@ -11,8 +11,8 @@ from .schema import (KERNEL_HFACT, PROBLEM_CLASSES, PROBLEM_DEFAULTS, PROBLEMS,
                      NumericsConfig, OutputConfig, RunConfig, SETUPS, SedovProblem, SodProblem,
                      State,
                      TimeConfig, UniformBoxProblem, UnitsConfig, ViscosityConfig, default_config)
-from .yamlio import (ConfigError, apply_override, config_from_text, dump_commented_yaml,
-                     load_config, resolved_yaml)
+from .yamlio import (RESTART_KEYS, ConfigError, apply_override, config_from_text,
+                     dump_commented_yaml, load_config, resolved_yaml, restart_config)
 
 __all__ = [
     "LENGTH", "MASS", "TIME", "VELOCITY", "DENSITY", "SPECIFIC_ENERGY", "PRESSURE", "ENERGY",
@@ -23,5 +23,5 @@ __all__ = [
     "NumericsConfig", "OutputConfig", "State", "SodProblem", "SedovProblem",
     "KelvinHelmholtzProblem", "UniformBoxProblem", "default_config",
     "ConfigError", "load_config", "config_from_text", "apply_override", "dump_commented_yaml",
-    "resolved_yaml",
+    "resolved_yaml", "restart_config", "RESTART_KEYS",
 ]

@@ -422,8 +422,9 @@ class KernelConfig(_Model):
 
 
 class WarmMediumConfig(_Model):
-    """Gas below ``density`` is isothermal at ``temperature``; a pressure plateau joins it to
-    the cold isothermal gas at density x temperature / T_cold (eos/barotropic.py)."""
+    """Gas below ``density`` is isothermal at ``temperature``; above it P/rho falls
+    log-linearly to the cold gas's over a factor 2 in density (Phantom's rhocrit0 and
+    drhocrit0 = 0.5; eos/barotropic.py)."""
 
     density: Density = Field(description="Density below which the gas is warm")
     temperature: PositiveTemperature = Field(description="Temperature of the warm gas")
@@ -729,8 +730,11 @@ class RunConfig(_Model):
                              "isothermal medium cannot be in pressure equilibrium with the cloud")
 
     def _warm_branch(self):
-        """(T, rho) of the warm branch that puts a cloud's medium in pressure equilibrium:
-        rho = rho_cloud / contrast at T = T_cloud x contrast (Price & Bate 2007)."""
+        """(T, rho_w) of the warm branch that puts a cloud's medium in pressure equilibrium:
+        the medium (rho_cloud/C) at T = T_cloud x C (Price & Bate 2007), warm up to
+        rho_w = 2 rho_cloud/C, cold from 4 rho_cloud/C on (rho_cloud/7.5 at C = 30, Phantom's
+        sphere-in-box), so that underdense cloud gas stays at the cloud's temperature."""
+        from ..eos.barotropic import WARM_RAMP
         prob = self.problem
         if getattr(prob, "medium", None) is None or self.eos.type != "barotropic":
             return None
@@ -738,7 +742,14 @@ class RunConfig(_Model):
         rho_c = prob.density(units)
         t_cold = float(self.eos.barotropic_table(units).temperature(np.array([rho_c]))[0])
         contrast = prob.medium.density_contrast
-        return (t_cold * contrast, rho_c / contrast)
+        rho_w = 2.0 * rho_c / contrast
+        if WARM_RAMP * rho_w > 0.5 * rho_c:
+            raise ValueError(
+                f"problem.medium.density_contrast ({contrast:g}) is too small for a barotropic "
+                f"cloud: the warm medium's transition to cold gas (from {2:g} to "
+                f"{2 * WARM_RAMP:g} times the medium's density) would reach into the cloud; "
+                f"use a contrast of at least {4 * WARM_RAMP:g} (30 in Price & Bate 2007)")
+        return (t_cold * contrast, rho_w)
 
     def barotropic_table(self):
         """The run's barotropic EOS in code units, with the medium's warm branch if any."""

@@ -17,6 +17,28 @@ class ConfigError(Exception):
 
 
 # ----------------------------------------------------------------------------- reading
+class DuplicateKeyError(yaml.YAMLError):
+    """A mapping in the YAML text names the same key twice."""
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last
+    silently, so a config with two ``name:`` lines would run with the second)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            if not isinstance(key, typing.Hashable):
+                continue                               # the base class reports these
+            if key in seen:
+                raise DuplicateKeyError(f"key {key!r} appears twice in one mapping, at lines "
+                                        f"{seen[key]} and {line}: keep one of them")
+            seen[key] = line
+        return super().construct_mapping(node, deep)
+
+
 def load_config(path, overrides=()):
     """Read, override (``dotted.key=value`` strings) and validate a YAML run configuration."""
     path = Path(path)
@@ -34,7 +56,9 @@ def config_from_text(text, source="<string>", overrides=()):
     from .schema import RunConfig
 
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except DuplicateKeyError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
     except yaml.YAMLError as exc:
         mark, ctx = getattr(exc, "problem_mark", None), getattr(exc, "context_mark", None)
         where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -55,6 +79,31 @@ def config_from_text(text, source="<string>", overrides=()):
         lines = [_format_error(err) for err in exc.errors()]
         raise ConfigError(f"{source}: invalid configuration ({len(lines)} problem"
                           f"{'s' if len(lines) > 1 else ''}):\n  " + "\n  ".join(lines)) from None
+
+
+#: What a restart may change: when to stop, what to write, threads, tolerances and run guards.
+#: Everything else (the problem, the kernel, the physics) is fixed by the snapshot.
+RESTART_KEYS = ("time.t_end", "time.dt_output", "time.dt_max", "time.max_steps",
+                "time.dt_min_fraction", "numerics.threads", "numerics.tol_h",
+                "numerics.max_energy_error", "mhd.max_mean_hdivb", "output.ev_every",
+                "output.progress")
+
+
+def restart_config(text, source="<snapshot>", overrides=()):
+    """The config stored in a snapshot with restart ``overrides`` applied; an override of any
+    key outside :data:`RESTART_KEYS` is refused, naming the key."""
+    from .schema import _changed_keys
+
+    stored = config_from_text(text, source=source)
+    cfg = config_from_text(text, source=source, overrides=overrides)
+    changed = [k.lstrip(".") for k in _changed_keys(cfg.model_dump(mode="json"),
+                                                     stored.model_dump(mode="json"), "")]
+    refused = [k for k in changed if k not in RESTART_KEYS]
+    if refused:
+        raise ConfigError(f"--restart cannot change {refused[0]}: a restart continues the run in "
+                          f"its snapshot; it may change only {', '.join(RESTART_KEYS)}. "
+                          "Start a new run (starsph run FILE --set ...) to change the rest")
+    return cfg
 
 
 def apply_override(data: dict, item: str) -> None:

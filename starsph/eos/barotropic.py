@@ -13,11 +13,15 @@ Three forms, chosen by ``form`` (an int in the jitted pass, a name in Python):
     1.1, 5/3, 1.1.
 ``warm`` (optional, piecewise only)
     A warm low-density medium in pressure equilibrium with the cold gas, after Phantom's
-    ``rhocrit0``/``polyk2`` branch for clouds embedded in a medium (``setup_sphereinbox``):
-    isothermal at c_w below rho_w, a pressure plateau P = c_w^2 rho_w (gamma = 0) up to
-    rho_cold = rho_w c_w^2/c_s0^2, then the cold table.  Phantom joins the two isothermal
-    branches log-linearly in P/rho, where dP/drho < 0 (a thermally unstable band); the plateau
-    keeps P monotonic, and every density in the band is in pressure equilibrium with both.
+    ``rhocrit0``/``polyk2`` branch for clouds embedded in a medium (``eos_barotropic.f90``,
+    ``setup_sphereinbox``): isothermal at c_w below rho_w, then P/rho falls log-linearly in
+    rho from c_w^2 to c_s0^2 over one factor WARM_RAMP = 2 in density (Phantom's
+    drhocrit0 = 0.5: the ramp is [rhocrit0 (1 - 0.5), rhocrit0]), i.e. a piece
+    P = K rho^gamma with gamma = 1 - ln(c_w^2/c_s0^2)/ln 2 < 0, then the cold table.  dP/drho < 0
+    on the ramp (a thermally unstable band that no gas stays in); its signal speed is the
+    isothermal sqrt(P/rho).  A cloud at density contrast C in its medium takes
+    rho_w = 2 rho_cloud/C, so the medium (rho_cloud/C) is warm and all gas above
+    4 rho_cloud/C (rho_cloud/7.5 at C = 30, as in Phantom's sphere-in-box) is cold.
 ``smooth_sum`` (1)
     P = c_s0^2 rho [1 + (rho/rho_c)^(gamma - 1)], i.e. T = T_0 [1 + (rho/rho_c)^(gamma-1)], the
     smooth single-transition form of GANDALF's ``Barotropic`` EOS
@@ -32,7 +36,7 @@ Sound speed.  The pass returns the barotropic sound speed c_s^2 = dP/drho, the s
 waves in a fluid whose pressure follows P(rho), and the speed that belongs in the signal
 velocity.  For a polytropic piece dP/drho = gamma_i P/rho, which is exactly what Phantom
 returns (``spsoundi = sqrt(gammai*ponrhoi)`` in ``get_eos_barotropic``); in the isothermal
-piece c_s = c_s0.  On the plateau (gamma = 0) dP/drho = 0, so the isothermal sound speed
+piece c_s = c_s0.  On the warm ramp (gamma < 0) dP/drho < 0, so the isothermal sound speed
 sqrt(P/rho) stands in as the signal speed.  At a break P is continuous and c_s jumps by
 sqrt(gamma_i/gamma_{i-1}); a density exactly on a break belongs to the piece above it (as in Phantom, ``rho < rhocrit``
 selects the lower piece).  For the smooth forms c_s^2 = dP/drho analytically.
@@ -57,6 +61,9 @@ from .. import constants
 from ..units import CodeUnits
 
 PIECEWISE, SMOOTH_SUM, SMOOTH_SQRT = 0, 1, 2
+#: The warm branch's ramp from c_w^2 to c_s0^2 spans this factor in density (Phantom's
+#: drhocrit0 = 0.5, eos_barotropic.f90).
+WARM_RAMP = 2.0
 FORMS = {"piecewise": PIECEWISE, "smooth_sum": SMOOTH_SUM, "smooth_sqrt": SMOOTH_SQRT}
 
 _DENSITY = (-3.0, 1.0, 0.0)
@@ -203,8 +210,8 @@ class BarotropicTable:
         Needed for Quantity inputs and for :meth:`temperature` / cgs output.
     warm : (c_w, rho_w), optional
         The warm-medium branch (see the module docstring): its isothermal sound speed and the
-        density below which gas is warm (floats in code units, or Quantities); c_w > c_s0
-        and rho_cold = rho_w c_w^2/c_s0^2 below the first transition density.
+        density below which gas is warm (floats in code units, or Quantities); c_w > c_s0,
+        and the ramp ends at rho_cold = WARM_RAMP rho_w, below the first transition density.
 
     Attributes ``rho_breaks``, ``gammas``, ``Ks`` (float64 arrays with the isothermal piece
     first: ``rho_breaks[0] = 0``, ``gammas[0] = 1``, ``Ks[0] = cs0^2``) and ``form_id`` are
@@ -282,14 +289,15 @@ class BarotropicTable:
             if not c_w > self.cs0:
                 raise ValueError(f"barotropic EOS: the warm medium's sound speed ({c_w:.4g}) "
                                  f"must exceed the cold gas's ({self.cs0:.4g})")
-            rho_cold = rho_w * c_w**2 / self.cs0**2
+            rho_cold = WARM_RAMP * rho_w
             if not rho_cold < breaks[0]:
                 raise ValueError(f"barotropic EOS: the warm branch reaches the cold gas at "
                                  f"rho = {rho_cold:.4g}, above the first transition density "
                                  f"rho_breaks[0] = {breaks[0]:.4g}; lower the medium's "
                                  f"temperature or density")
             self.warm = (c_w, rho_w, rho_cold)
-            lowest, lowest_gamma = [0.0, rho_w, rho_cold], [1.0, 0.0, 1.0]
+            ramp_gamma = 1.0 - math.log(c_w**2 / self.cs0**2) / math.log(WARM_RAMP)
+            lowest, lowest_gamma = [0.0, rho_w, rho_cold], [1.0, ramp_gamma, 1.0]
             base_cs2 = c_w**2
         nlow = len(lowest)
         rb = np.zeros(len(breaks) + nlow)
@@ -408,6 +416,22 @@ class BarotropicTable:
         return (f"BarotropicTable(name={self.name!r}, form={self.form!r}, cs0={self.cs0:.6g}, "
                 f"rho_breaks={self.rho_breaks[self._nlow:].tolist()}, "
                 f"gammas={self.gammas[self._nlow:].tolist()}, warm={self.warm})")
+
+
+def barotropic_internal_energy(rho, pressure, rho_breaks, gammas, form):
+    """Specific internal energy of gas whose pressure follows P(rho): u = (P/rho)/(gamma - 1)
+    with gamma the local exponent d ln P/d ln rho where it exceeds 1 (an adiabat through the
+    current state), and the monatomic (3/2) P/rho where the gas is isothermal or on the warm
+    ramp (gamma <= 1, where (gamma - 1)^-1 would be infinite or negative).  Arrays as for
+    :func:`barotropic_pass`; the smooth forms use the isothermal value."""
+    rho = np.asarray(rho, dtype=np.float64)
+    pressure = np.asarray(pressure, dtype=np.float64)
+    ponrho = np.divide(pressure, rho, out=np.zeros_like(rho), where=rho > 0)
+    if form != PIECEWISE:
+        return 1.5 * ponrho
+    piece = np.clip(np.searchsorted(rho_breaks, rho, side="right") - 1, 0, len(gammas) - 1)
+    g = np.asarray(gammas)[piece]
+    return np.where(g > 1.0, ponrho / np.where(g > 1.0, g - 1.0, 1.0), 1.5 * ponrho)
 
 
 def barotropic_temperature(pressure, rho, mu, units: CodeUnits):

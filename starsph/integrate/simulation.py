@@ -8,7 +8,10 @@ alpha, B/rho, psi/c_h and the last derivatives) is all that the next step reads,
 restarted from a snapshot continues bitwise as if it had never stopped.
 
 Magnetised initial conditions give the field B in ``Bxyz`` with ``Bevol`` zero; the first
-density evaluation turns it into B/rho (minus any external field), so B starts exactly as given.
+density evaluation turns it into B/rho, so B starts exactly as given.  A uniform external field
+B_ext (``mhd.external_field``) is added to it: the total field is B = rho Bevol + B_ext and
+Bevol = (B - B_ext)/rho obeys the induction equation with the -B_ext (div v)/rho term that
+B_ext's own compression brings (see :meth:`Simulation._external_field_induction`).
 """
 from __future__ import annotations
 
@@ -21,7 +24,7 @@ import numpy as np
 
 from ..density import density_pass
 from ..eos import BAROTROPIC, eos_pass
-from ..eos.barotropic import barotropic_pass
+from ..eos.barotropic import barotropic_internal_energy, barotropic_pass
 from ..forces import cullen_dehnen_update, force_pass
 from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
 from ..kernels.softening import softening_tables
@@ -29,6 +32,7 @@ from .. import sinks as sinklib
 from ..physics import Physics
 from ..state import SimState
 from ..tree import build_tree, morton_order, update_node_h
+from ..units import Clock
 from .limiter import MAX_BIN_GAP, required_bins
 
 
@@ -54,6 +58,7 @@ class Simulation:
             self.period[:] = [box.size[k] if box.periodic[k] else 0.0 for k in range(3)]
         periodic = self.period[self.period > 0]
         self._no_period = np.zeros(3)
+        self._no_zeta = np.zeros(0)
         self.hmax_allowed = (0.4999 * periodic.min() / self._radkern) if periodic.size else math.inf
         self.timers = dict.fromkeys(PHASES, 0.0)
         self.tree = None
@@ -89,8 +94,8 @@ class Simulation:
                 p.add_feature("temperature")
             from .. import constants
             self._temperature_factor = phys.mu * constants.m_H * state.units.uergg / constants.k_B
-        self._zeta = np.zeros(n if phys.gravity else 0)
         self._B_ext = np.asarray(phys.B_external, dtype=np.float64).reshape(3, 1)
+        self._has_B_ext = bool(np.any(self._B_ext))
         self._mhd_par = phys.mhd_par
         if state.step == 0 and state.time == 0.0 and not np.any(p.alpha):
             p.alpha[:] = phys.alpha_init
@@ -102,13 +107,14 @@ class Simulation:
         st, p = self.state, self.state.particles
         if st.box is not None:
             st.box.wrap(p.xyz)
+            self._wrap_sinks()
             lo, hi = st.box.lo, st.box.hi
         else:
             lo = hi = None
         perm, keys = morton_order(p.xyz, lo, hi)
         p.reorder(perm)
         extras = [np.ascontiguousarray(a[..., perm]) for a in extras]
-        for name in ("_zeta", "active"):           # per-particle state kept between evaluations
+        for name in ("active",):                   # per-particle state kept between evaluations
             a = getattr(self, name)
             if a is not None and a.shape[-1] == p.n:
                 setattr(self, name, np.ascontiguousarray(a[..., perm]))
@@ -198,10 +204,12 @@ class Simulation:
                    p.xyz, p.vxyz, p.u, p.m, p.h, p.rho, p.omega, p.pressure, p.cs, p.alpha,
                    self.period, p.axyz, p.dudt, self._dt_particle,
                    phys.mhd, self._mhd_par, *mhd[:2], p.divv, *mhd[2:],
-                   phys.gravity, self._zeta, self._active_mask(),
+                   phys.gravity, p.zeta if phys.gravity else self._no_zeta, self._active_mask(),
                    self._ibin(), self._ibin_neigh)
         t3 = _time.perf_counter()
         self.timers["force"] += t3 - t2
+        if phys.mhd and self._has_B_ext:
+            self._external_field_induction()
         if phys.sinks:
             self._sink_potential_and_timestep()
         dt = float(self._dt_particle[self._active_mask()].min())
@@ -211,6 +219,16 @@ class Simulation:
             raise SimulationError(self._bad_timestep_message())
         self.timers["other"] += _time.perf_counter() - t3
 
+    def _external_field_induction(self):
+        """The external field's part of the induction equation for Bevol = (B - B_ext)/rho.
+
+        d(B/rho)/dt = (B.grad)v/rho (Price 2012 eq. 131 for the total B, which the force loop
+        uses) and d(1/rho)/dt = (div v)/rho give d(Bevol)/dt = (B.grad)v/rho - B_ext (div v)/rho;
+        div v is the density pass's SPH estimate, the same pair sum as the induction term.
+        Without it, gas compressed across B_ext would keep B = B_ext instead of B ~ rho."""
+        p, act = self.state.particles, self._active_mask()
+        p.dBevoldt[:, act] -= self._B_ext * (p.divv[act] / p.rho[act])
+
     def _gravity(self):
         """Tree gravity into axyz and poten, and the grad-softening zeta (Price & Monaghan 2007).
 
@@ -218,10 +236,8 @@ class Simulation:
         low-density medium is its use, as in Phantom's sphere-in-box runs."""
         p, tr, phys = self.state.particles, self.tree, self.phys
         t0 = _time.perf_counter()
-        if self._zeta.shape[0] != p.n:
-            self._zeta = np.zeros(p.n)
         zeta_pass(self._radkern, *self._soft, tr.start, tr.end, tr.right, tr.skip, tr.bmin,
-                  tr.bmax, tr.hmax, tr.leaves, p.xyz, p.m, p.h, p.rho, self._no_period, self._zeta,
+                  tr.bmax, tr.hmax, tr.leaves, p.xyz, p.m, p.h, p.rho, self._no_period, p.zeta,
                   self._active_mask())
         quad, radius = node_quadrupoles_pass(tr.start, tr.end, tr.right, tr.leaves, tr.bmin,
                                              tr.bmax, tr.mass, tr.com, p.xyz, p.m)
@@ -319,7 +335,7 @@ class Simulation:
         keep = np.flatnonzero(~gone)
         self.tree = None                               # stale: the next evaluation rebuilds it
         self.state.particles.reorder(keep)
-        for name in ("_phi_from_sinks", "_zeta", "_dt_particle", "_ddivvdt", "_nneigh",
+        for name in ("_phi_from_sinks", "_dt_particle", "_ddivvdt", "_nneigh",
                      "_ibin_neigh", "active"):
             a = getattr(self, name)
             if a is not None and a.shape[-1] == gone.shape[0]:
@@ -328,11 +344,17 @@ class Simulation:
     def _accrete(self) -> bool:
         """Accrete gas onto the sinks (Bate et al. 1995); True if any particle went."""
         p, sinks = self.state.particles, self.state.sinks
-        res = sinklib.accrete(sinks, p.xyz, p.vxyz, p.m, self.phys.f_acc)
+        res = sinklib.accrete(sinks, p.xyz, p.vxyz, p.m, self.phys.f_acc, period=self.period)
         if res.indices.size == 0:
             return False
+        self._wrap_sinks()
         self._remove_particles(res.accreted)
         return True
+
+    def _wrap_sinks(self) -> None:
+        """Map the sinks back into the periodic box, as the gas is at every evaluation."""
+        if self.state.box is not None and self.state.sinks is not None and self.state.sinks.n:
+            self.state.box.wrap(self.state.sinks.xyz)
 
     def _merge_sinks(self) -> None:
         """Merge bound sink pairs closer than sinks.merge_radius (Phantom's ptmass merging)."""
@@ -343,8 +365,8 @@ class Simulation:
                                   merge_radius_unconditional=phys.merge_radius_uncond,
                                   h_soft_sinksink=phys.h_soft_sinksink, kernel=phys.kernel)
         for kept, gone, sep, energy in res.records():
-            log.info("t = %.6g: sink %d merged into sink %d (separation %.3g, E %.3g)",
-                     self.state.time, gone, kept, sep, energy)
+            log.info("%s: sink %d merged into sink %d (separation %.3g, E %.3g, code units)",
+                     Clock(self.state.units).time(self.state.time), gone, kept, sep, energy)
 
     def _sink_housekeeping(self, eligible, v_sync) -> None:
         """Start of a step: merge sinks, then try to create one."""
@@ -362,30 +384,48 @@ class Simulation:
         """
         p, sinks, phys, st = self.state.particles, self.state.sinks, self.phys, self.state
         icand = sinklib.find_candidate(p.rho, phys.rho_crit, eligible, p.xyz, sinks,
-                                       phys.r_crit)
+                                       phys.r_crit, period=self.period)
         if icand < 0:
             return
-        neigh = sinklib.neighbours_within(icand, p.xyz, phys.r_acc)
+        neigh = sinklib.neighbours_within(icand, p.xyz, phys.r_acc, period=self.period)
         ok, failed, diag = sinklib.check_creation(
             icand, neigh, p.xyz, v_sync, p.m, p.h, p.rho, p.divv, p.poten, sinks,
             rho_crit=phys.rho_crit, r_acc=phys.r_acc, r_crit=phys.r_crit,
-            pressure=p.pressure, u=p.u, B=p.Bxyz if phys.mhd else None,
-            thermal=phys.sink_thermal, magnetic=phys.sink_magnetic, kernel=phys.kernel)
+            pressure=p.pressure, u=self._internal_energy(), B=p.Bxyz if phys.mhd else None,
+            thermal=phys.sink_thermal, magnetic=phys.sink_magnetic, kernel=phys.kernel,
+            period=self.period)
         iorig = int(p.iorig[icand])
         if ok:
             j = sinklib.form_sink(sinks, diag["members"], p.xyz, p.vxyz, p.m, phys.r_acc,
-                                  h_soft=phys.h_soft_sinkgas, time=st.time, icand=icand)
+                                  h_soft=phys.h_soft_sinkgas, time=st.time, icand=icand,
+                                  period=self.period)
+            self._wrap_sinks()
             gone = np.zeros(p.n, bool)
             gone[diag["members"]] = True
             self._remove_particles(gone)
-            log.info("t = %.6g: sink %d formed from %d particles (mass %.4g) at "
-                     "rho = %.3g", st.time, int(sinks.id[j]), diag["n_members"],
-                     sinks.m[j], diag["rho"])
+            clock = Clock(st.units)
+            log.info("%s: sink %d formed from %d particles (mass %s) at %s",
+                     clock.time(st.time), int(sinks.id[j]), diag["n_members"],
+                     clock.mass(sinks.m[j]), clock.density(diag["rho"]).replace("rho_max", "rho"))
         elif self._rejections.get(iorig) != failed:
             self._rejections[iorig] = failed
-            log.info("t = %.6g: sink candidate iorig %d (rho %.3g) rejected: %s "
-                     "(alpha_th %.3g, beta_rot %.3g, E_tot %.3g)", st.time, iorig,
-                     diag["rho"], failed, diag["alpha_th"], diag["beta_rot"], diag["E_tot"])
+            clock = Clock(st.units)
+            log.info("%s: sink candidate iorig %d (%s) rejected: %s "
+                     "(alpha_th %.3g, beta_rot %.3g, E_tot %.3g)", clock.time(st.time), iorig,
+                     clock.density(diag["rho"]).replace("rho_max", "rho"), failed,
+                     diag["alpha_th"], diag["beta_rot"], diag["E_tot"])
+
+    def _internal_energy(self) -> np.ndarray:
+        """Specific internal energy of the gas in its current state: the evolved u, or for
+        gas whose pressure follows its density (isothermal, barotropic) the u of that state
+        (:func:`starsph.eos.barotropic.barotropic_internal_energy`), not the u of the
+        initial conditions."""
+        p = self.state.particles
+        if self.phys.evolve_u:
+            return p.u
+        if self.phys.ieos == BAROTROPIC:
+            return barotropic_internal_energy(p.rho, p.pressure, *self._baro)
+        return 1.5 * p.pressure / p.rho
 
     def _bad_timestep_message(self) -> str:
         """Which particles set a collapsed timestep, and whether force or Courant did."""
@@ -413,7 +453,7 @@ class Simulation:
             if self.phys.mhd and not np.any(p.Bevol):
                 self._order(())
                 self._density()
-                p.Bevol[:] = (p.Bxyz - self._B_ext) / p.rho
+                p.Bevol[:] = p.Bxyz / p.rho          # the initial conditions' own field
             self.derivatives(0.0)
 
     # -- the leapfrog step ---------------------------------------------------------------------
@@ -689,8 +729,40 @@ class Simulation:
         ok = bmag > 1e-4 * math.sqrt(float(np.mean(bmag**2)))
         return float(np.max(herr[ok] / bmag[ok])), float(np.sum(herr) / total)
 
+    def check_particles(self) -> None:
+        """Stop on a particle state no physics allows, whatever the EOS: a non-finite
+        position, velocity, density, h, pressure or u, or a negative density, pressure, u or
+        h.  The message names the worst particles (by iorig) and what is wrong with them."""
+        p = self.state.particles
+        bad = {}
+        for name in ("xyz", "vxyz"):
+            a = getattr(p, name)
+            rows = ~np.all(np.isfinite(a), axis=0)
+            if np.any(rows):
+                bad[f"non-finite {name}"] = np.flatnonzero(rows)
+        for name, label in (("rho", "density"), ("h", "smoothing length"),
+                            ("pressure", "pressure"), ("u", "specific energy u")):
+            a = getattr(p, name)
+            if not np.all(np.isfinite(a)):
+                bad[f"non-finite {label}"] = np.flatnonzero(~np.isfinite(a))
+            negative = a < 0.0
+            if np.any(negative):
+                bad[f"negative {label}"] = np.flatnonzero(negative)
+        if not bad:
+            return
+        parts = []
+        for what, idx in bad.items():
+            shown = ", ".join(str(int(i)) for i in p.iorig[idx[:5]])
+            parts.append(f"{what} for {idx.size} particle(s) (iorig {shown}"
+                         f"{', ...' if idx.size > 5 else ''})")
+        raise SimulationError(f"unphysical gas state at t = {self.state.time:.6g}: "
+                              + "; ".join(parts) + ".  The run has blown up: lower "
+                              "time.C_cour / time.C_force or check the initial conditions")
+
     def check_health(self, glob: dict) -> None:
-        """Stop a run whose energy or div B error has blown up (values from :meth:`globals`)."""
+        """Stop a run whose particles, energy or div B error have gone wrong (values from
+        :meth:`globals`)."""
+        self.check_particles()
         hdr = self.state.header
         scale = glob["ekin"] + glob["etherm"] + glob["emag"] + glob["epsi"] + abs(glob["epot"])
         if "etot0" not in hdr:

@@ -25,6 +25,10 @@ i.e. the sink moves to the centre of mass of sink + accreted gas, takes its mome
 spin gains the orbital angular momentum of that subsystem about its centre of mass, so mass,
 linear momentum, the mass-weighted position and the total (orbital + spin) angular momentum
 are conserved to round-off.  The accreted particles are reported; the caller removes them.
+
+In a periodic box (``period`` > 0 along an axis) every sink-gas separation dx_a is the minimum
+image, so a sink near a face accretes the gas across it and moves to the right centre of mass;
+the caller wraps the sinks back into the box.
 """
 from __future__ import annotations
 
@@ -32,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
+
+from ..tree.walk import min_image
 
 # reason codes of AccretionResult.reason
 NOT_NEAR = 0              # not inside any accretion radius
@@ -64,8 +70,9 @@ class AccretionResult:
 
 
 @njit(parallel=True, cache=True)
-def _classify(xg, vg, mg, ok, xs, vs, ms, racc, f_acc, target, reason):
+def _classify(xg, vg, mg, ok, xs, vs, ms, racc, f_acc, period, target, reason):
     ngas = mg.shape[0]
+    p0, p1, p2 = period[0], period[1], period[2]
     nsink = ms.shape[0]
     for a in prange(ngas):
         target[a] = -1
@@ -81,7 +88,9 @@ def _classify(xg, vg, mg, ok, xs, vs, ms, racc, f_acc, target, reason):
         einner = np.inf          # most bound among sinks whose f_acc r_acc contains a
         jinner = -1
         for j in range(nsink):
-            dx, dy, dz = xa - xs[0, j], ya - xs[1, j], za - xs[2, j]
+            dx = min_image(xa - xs[0, j], p0)
+            dy = min_image(ya - xs[1, j], p1)
+            dz = min_image(za - xs[2, j], p2)
             r2 = dx * dx + dy * dy + dz * dz
             dvx, dvy, dvz = vxa - vs[0, j], vya - vs[1, j], vza - vs[2, j]
             v2 = dvx * dvx + dvy * dvy + dvz * dvz
@@ -109,7 +118,9 @@ def _classify(xg, vg, mg, ok, xs, vs, ms, racc, f_acc, target, reason):
             reason[a] = REJECT_UNBOUND
         else:
             j = jin
-            dx, dy, dz = xa - xs[0, j], ya - xs[1, j], za - xs[2, j]
+            dx = min_image(xa - xs[0, j], p0)
+            dy = min_image(ya - xs[1, j], p1)
+            dz = min_image(za - xs[2, j], p2)
             dvx, dvy, dvz = vxa - vs[0, j], vya - vs[1, j], vza - vs[2, j]
             lx = dy * dvz - dz * dvy
             ly = dz * dvx - dx * dvz
@@ -124,7 +135,7 @@ def _classify(xg, vg, mg, ok, xs, vs, ms, racc, f_acc, target, reason):
 
 
 @njit(cache=True)
-def _absorb(target, xg, vg, mg, xs, vs, ms, spin, macc, dm_window, dm_out, count_out):
+def _absorb(target, xg, vg, mg, xs, vs, ms, spin, macc, dm_window, period, dm_out, count_out):
     """Add the particles with target >= 0 to their sinks (serial, index order)."""
     nsink = ms.shape[0]
     sm = np.zeros(nsink)
@@ -136,7 +147,9 @@ def _absorb(target, xg, vg, mg, xs, vs, ms, spin, macc, dm_window, dm_out, count
         if j < 0:
             continue
         ma = mg[a]
-        dx, dy, dz = xg[0, a] - xs[0, j], xg[1, a] - xs[1, j], xg[2, a] - xs[2, j]
+        dx = min_image(xg[0, a] - xs[0, j], period[0])
+        dy = min_image(xg[1, a] - xs[1, j], period[1])
+        dz = min_image(xg[2, a] - xs[2, j], period[2])
         dvx, dvy, dvz = vg[0, a] - vs[0, j], vg[1, a] - vs[1, j], vg[2, a] - vs[2, j]
         sm[j] += ma
         smx[0, j] += ma * dx
@@ -170,6 +183,25 @@ def _absorb(target, xg, vg, mg, xs, vs, ms, spin, macc, dm_window, dm_out, count
         dm_out[j] = sm[j]
 
 
+def as_period(period) -> np.ndarray:
+    """(3,) float64 box period per axis, 0 along open axes (None: an open box)."""
+    if period is None:
+        return np.zeros(3)
+    period = np.ascontiguousarray(period, dtype=np.float64)
+    if period.shape != (3,) or np.any(period < 0.0) or not np.all(np.isfinite(period)):
+        raise ValueError(f"period must be 3 finite numbers >= 0 (0 = open axis); got {period}")
+    return period
+
+
+def minimum_image(d, period):
+    """Minimum-image separations ``d`` (3, ...) in a box of ``period`` (3,), 0 = open axis."""
+    d = np.array(d, dtype=np.float64)
+    for k in range(3):
+        if period[k] > 0.0:
+            d[k] -= period[k] * np.round(d[k] / period[k])
+    return d
+
+
 def check_f_acc(f_acc: float) -> float:
     f_acc = float(f_acc)
     if not (0.0 < f_acc <= 1.0):
@@ -178,7 +210,7 @@ def check_f_acc(f_acc: float) -> float:
     return f_acc
 
 
-def classify_accretion(sinks, xyz, vxyz, m, f_acc: float = 0.8, accretable=None):
+def classify_accretion(sinks, xyz, vxyz, m, f_acc: float = 0.8, accretable=None, period=None):
     """The accretion tests only (no change to anything): ``(sink_index (N,), reason (N,))``."""
     f_acc = check_f_acc(f_acc)
     sinks.validate()
@@ -199,13 +231,15 @@ def classify_accretion(sinks, xyz, vxyz, m, f_acc: float = 0.8, accretable=None)
     target = np.full(n, -1, dtype=np.int64)
     reason = np.zeros(n, dtype=np.int8)
     if sinks.n and n:
-        _classify(xg, vg, mg, ok, sinks.xyz, sinks.vxyz, sinks.m, sinks.r_acc, f_acc, target, reason)
+        _classify(xg, vg, mg, ok, sinks.xyz, sinks.vxyz, sinks.m, sinks.r_acc, f_acc,
+                  as_period(period), target, reason)
     elif n:
         reason[:] = np.where(ok, NOT_NEAR, NOT_ACCRETABLE)
     return target, reason
 
 
-def accrete(sinks, xyz, vxyz, m, f_acc: float = 0.8, accretable=None) -> AccretionResult:
+def accrete(sinks, xyz, vxyz, m, f_acc: float = 0.8, accretable=None,
+            period=None) -> AccretionResult:
     """Test every gas particle against every sink and accrete those that pass (in place).
 
     Parameters
@@ -216,22 +250,25 @@ def accrete(sinks, xyz, vxyz, m, f_acc: float = 0.8, accretable=None) -> Accreti
     f_acc : fraction of r_acc inside which accretion is unconditional, in (0, 1].
     accretable : optional (N,) bool mask (e.g. gas type and, with individual timesteps,
         active particles); others are never accreted.
+    period : optional (3,) box period per axis (0 = open): separations are minimum images.
 
     Returns an :class:`AccretionResult`; remove ``result.indices`` from the gas.
     Cost O(N M), parallel over gas particles.
     """
-    target, reason = classify_accretion(sinks, xyz, vxyz, m, f_acc, accretable)
+    period = as_period(period)
+    target, reason = classify_accretion(sinks, xyz, vxyz, m, f_acc, accretable, period)
     dm = np.zeros(sinks.n)
     count = np.zeros(sinks.n, dtype=np.int64)
     if np.any(target >= 0):
         _absorb(target, np.ascontiguousarray(xyz, dtype=np.float64),
                 np.ascontiguousarray(vxyz, dtype=np.float64), np.ascontiguousarray(m, dtype=np.float64),
-                sinks.xyz, sinks.vxyz, sinks.m, sinks.spin, sinks.macc, sinks.dm_window, dm, count)
+                sinks.xyz, sinks.vxyz, sinks.m, sinks.spin, sinks.macc, sinks.dm_window, period,
+                dm, count)
     accreted = target >= 0
     return AccretionResult(accreted, np.flatnonzero(accreted), target, reason, dm, count)
 
 
-def add_to_sink(sinks, j: int, xyz, vxyz, m) -> None:
+def add_to_sink(sinks, j: int, xyz, vxyz, m, period=None) -> None:
     """Absorb the given gas particles (3, k), (3, k), (k,) into sink ``j`` unconditionally.
 
     Same conservative update as :func:`accrete` (used by sink formation).
@@ -242,4 +279,5 @@ def add_to_sink(sinks, j: int, xyz, vxyz, m) -> None:
     count = np.zeros(sinks.n, dtype=np.int64)
     _absorb(target, np.ascontiguousarray(xyz, dtype=np.float64),
             np.ascontiguousarray(vxyz, dtype=np.float64), m,
-            sinks.xyz, sinks.vxyz, sinks.m, sinks.spin, sinks.macc, sinks.dm_window, dm, count)
+            sinks.xyz, sinks.vxyz, sinks.m, sinks.spin, sinks.macc, sinks.dm_window,
+            as_period(period), dm, count)

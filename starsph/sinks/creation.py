@@ -58,7 +58,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .accretion import add_to_sink
+from .accretion import add_to_sink, as_period, minimum_image
 from .gravity import kernel_tables, pair_phi_fr
 
 CRITERIA = ("density", "near_sink", "smoothing_length", "divv", "thermal_support",
@@ -98,34 +98,34 @@ def _positive(name, value, allow_zero=False):
     return value
 
 
-def neighbours_within(icand: int, xyz, radius: float) -> np.ndarray:
-    """Indices (excluding ``icand``) within ``radius`` of particle ``icand``; brute force O(N).
-
-    For tests and small problems; the step driver should use the tree's neighbour walk.
-    """
+def neighbours_within(icand: int, xyz, radius: float, period=None) -> np.ndarray:
+    """Indices (excluding ``icand``) within ``radius`` of particle ``icand``; brute force O(N)
+    (once per candidate); ``period`` (3,), 0 = open axis, for minimum-image separations."""
     xyz = np.asarray(xyz)
-    d2 = np.sum((xyz - xyz[:, icand:icand + 1]) ** 2, axis=0)
+    d2 = np.sum(minimum_image(xyz - xyz[:, icand:icand + 1], as_period(period)) ** 2, axis=0)
     sel = d2 < float(radius) ** 2
     sel[icand] = False
     return np.flatnonzero(sel)
 
 
-def _min_sink_ratio(x, sinks, r_crit):
+def _min_sink_ratio(x, sinks, r_crit, period):
     """(smallest distance to a sink, True if inside max(r_crit, r_acc) of any sink)."""
     if sinks is None or sinks.n == 0:
         return np.inf, False
-    d = np.sqrt(np.sum((sinks.xyz - np.asarray(x, dtype=np.float64).reshape(3, 1)) ** 2, axis=0))
+    dx = minimum_image(sinks.xyz - np.asarray(x, dtype=np.float64).reshape(3, 1), period)
+    d = np.sqrt(np.sum(dx ** 2, axis=0))
     return float(d.min()), bool(np.any(d < np.maximum(r_crit, sinks.r_acc)))
 
 
 def find_candidate(rho, rho_crit: float, eligible=None, xyz=None, sinks=None,
-                   r_crit: float = 0.0) -> int:
+                   r_crit: float = 0.0, period=None) -> int:
     """Index of the densest particle with rho > rho_crit, or -1.
 
     ``eligible``: optional (N,) bool mask (gas, active on this step).  With ``xyz`` and
-    ``sinks`` given, particles within max(r_crit, r_acc) of a sink are skipped (Phantom's
-    candidate search).
+    ``sinks`` given, particles within max(r_crit, r_acc) of a sink (minimum image in a box of
+    ``period``) are skipped (Phantom's candidate search).
     """
+    period = as_period(period)
     rho = np.asarray(rho)
     ok = rho > float(rho_crit)
     if eligible is not None:
@@ -133,7 +133,7 @@ def find_candidate(rho, rho_crit: float, eligible=None, xyz=None, sinks=None,
     if xyz is not None and sinks is not None and sinks.n:
         xyz = np.asarray(xyz)
         for j in range(sinks.n):
-            d2 = np.sum((xyz - sinks.xyz[:, j:j + 1]) ** 2, axis=0)
+            d2 = np.sum(minimum_image(xyz - sinks.xyz[:, j:j + 1], period) ** 2, axis=0)
             ok &= d2 >= max(float(r_crit), float(sinks.r_acc[j])) ** 2
     if not np.any(ok):
         return -1
@@ -198,7 +198,7 @@ def clump_energies(idx, xyz, vxyz, m, h, rho, pressure=None, u=None, B=None,
 def check_creation(icand: int, neighbours, xyz, vxyz, m, h, rho, divv, poten, sinks=None, *,
                    rho_crit: float, r_acc: float, r_crit: float = 0.0, pressure=None, u=None,
                    B=None, thermal: str = "virial", magnetic: bool = False,
-                   kernel: str = "cubic", soften_egrav: bool = True):
+                   kernel: str = "cubic", soften_egrav: bool = True, period=None):
     """Evaluate the sink-creation criteria for candidate ``icand`` (see the module docstring).
 
     Parameters
@@ -216,6 +216,8 @@ def check_creation(icand: int, neighbours, xyz, vxyz, m, h, rho, divv, poten, si
         (``thermal="internal"``).
     B : optional (3, N) magnetic field (mu_0 = 1); ``magnetic=True`` turns on the
         magnetic-support criterion (requires B).
+    period : optional (3,) box period per axis (0 = open): the clump is taken in the minimum
+        image about the candidate, so one that straddles a face is the same clump.
 
     Returns ``(accepted, failed_criterion, diagnostics)``: ``failed_criterion`` is the first
     failed name of :data:`CRITERIA` ("" if accepted); ``diagnostics`` holds every quantity
@@ -229,7 +231,8 @@ def check_creation(icand: int, neighbours, xyz, vxyz, m, h, rho, divv, poten, si
         raise ValueError("magnetic=True needs the magnetic field B (3, N)")
     icand = int(icand)
     idx = clump_members(icand, neighbours)
-    xyz = np.asarray(xyz, dtype=np.float64)
+    period = as_period(period)
+    xyz = local_positions(xyz, icand, period)
     rho = np.asarray(rho, dtype=np.float64)
     h = np.asarray(h, dtype=np.float64)
     poten = np.asarray(poten, dtype=np.float64)
@@ -241,7 +244,7 @@ def check_creation(icand: int, neighbours, xyz, vxyz, m, h, rho, divv, poten, si
         beta = en["E_rot"] / egrav_abs if egrav_abs > 0 else np.inf
     alpha_eff = alpha_th + 0.5 * alpha_mag if magnetic else alpha_th
     e_tot = en["E_kin"] + en["E_th"] + en["E_grav"] + (en["E_mag"] if magnetic else 0.0)
-    d_sink, near = _min_sink_ratio(xyz[:, icand], sinks, r_crit)
+    d_sink, near = _min_sink_ratio(xyz[:, icand], sinks, r_crit, period)
     neigh = idx[1:]
     phi_min_neigh = float(poten[neigh].min()) if neigh.size else np.inf
     tests = {
@@ -268,8 +271,17 @@ def check_creation(icand: int, neighbours, xyz, vxyz, m, h, rho, divv, poten, si
     return (not failed), (failed[0] if failed else ""), diag
 
 
+def local_positions(xyz, icand: int, period) -> np.ndarray:
+    """Positions (3, N) as minimum images about particle ``icand`` (a copy when periodic)."""
+    xyz = np.asarray(xyz, dtype=np.float64)
+    if not np.any(period > 0.0):
+        return xyz
+    x0 = xyz[:, icand:icand + 1]
+    return x0 + minimum_image(xyz - x0, period)
+
+
 def form_sink(sinks, members, xyz, vxyz, m, r_acc: float, h_soft: float = 0.0,
-              time: float = 0.0, icand: int | None = None) -> int:
+              time: float = 0.0, icand: int | None = None, period=None) -> int:
     """Turn the gas particles ``members`` into one new sink, appended to ``sinks``; returns its index.
 
     The sink gets the members' total mass, centre of mass, centre-of-mass velocity and, as
@@ -277,7 +289,8 @@ def form_sink(sinks, members, xyz, vxyz, m, r_acc: float, h_soft: float = 0.0,
     position and angular momentum are conserved to round-off.  It is built as a zero-mass
     sink at the candidate (``icand``, default the first member) that absorbs every member with
     the update of :mod:`starsph.sinks.accretion`; ``macc`` = the clump mass, ``t_form`` = time.
-    The caller removes ``members`` from the gas.
+    The caller removes ``members`` from the gas.  In a periodic box (``period``) the members
+    are taken as minimum images about the candidate; the caller wraps the sink into the box.
     """
     r_acc = _positive("r_acc (accretion radius of new sinks)", r_acc)
     h_soft = _positive("h_soft (softening of the new sink; 0 = unsoftened)", h_soft, allow_zero=True)
@@ -291,6 +304,6 @@ def form_sink(sinks, members, xyz, vxyz, m, r_acc: float, h_soft: float = 0.0,
     m = np.asarray(m, dtype=np.float64)
     i0 = members[0] if icand is None else int(icand)
     j = sinks.append(xyz[:, i0], vxyz[:, i0], 0.0, r_acc, h_soft=h_soft, macc=0.0, t_form=time)
-    add_to_sink(sinks, j, xyz[:, members], vxyz[:, members], m[members])
+    add_to_sink(sinks, j, xyz[:, members], vxyz[:, members], m[members], period)
     sinks.dm_window[j] = 0.0            # the formation mass is not an accretion rate
     return j
