@@ -138,5 +138,7 @@ def bench(problem, n, steps, threads, kernel):
     click.echo(format_result(benchmark(problem, n, steps, threads, kernel)))
 
 
+main.add_command(__import__("starsph.campaign.cli", fromlist=["campaign"]).campaign)
+
 if __name__ == "__main__":
     main()
