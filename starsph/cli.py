@@ -139,6 +139,7 @@ def bench(problem, n, steps, threads, kernel):
 
 
 main.add_command(__import__("starsph.campaign.cli", fromlist=["campaign"]).campaign)
+main.add_command(__import__("starsph.analysis.cli", fromlist=["analyse"]).analyse)
 
 if __name__ == "__main__":
     main()
