@@ -2,7 +2,7 @@
 linear WCS, and the members-by-times grid figure.
 
 The projection is :func:`starsph.render.maps.column_map_chunks` (the exact line-of-sight
-integral of each particle's kernel, Price 2007, PASA 24, 159, eq. 3.2; particles smaller than
+integral of each particle's kernel, Price 2007, PASA 24, 159, section 3; particles smaller than
 a pixel keep their mass; periodic boxes wrap the kernels across their edges).  Snapshots are
 read ``chunk_size`` particles at a time and checked against their stored sha256 checksums on
 the way, so a 10^7-particle map needs the image plus one chunk of memory.  The molecular
@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import __version__, constants
 from ..io.snapshot import CHECKSUM_ATTR, SnapshotError, _open_snapshot, _text, load_snapshot
+from ..kernels.shapes import kernel_info
 from ..render.maps import column_map_chunks
 from ._output import atomic_path, save_figure
 from .runs import MYR, AnalysisError, Run, TimeSpec, find_runs, default_output_dir, parse_times
@@ -120,12 +121,22 @@ class ColumnDensityMap:
         return float(self.sigma.sum() * dx * dy)
 
     def nh2(self, mu_h2: float = MU_H2) -> np.ndarray:
-        """N(H2) in cm^-2 = Sigma / (mu_H2 m_H) (Kauffmann et al. 2008, eq. A.4)."""
+        """N(H2) in cm^-2 = Sigma / (mu_H2 m_H) (Kauffmann et al. 2008, appendix A)."""
         return self.sigma / (mu_h2 * constants.m_H)
 
     @property
     def time_myr(self) -> float:
         return self.time * self.units.utime / MYR
+
+
+def _bounds(path, chunk_size, radkern):
+    """Lower and upper corners (code units) of every particle's kernel support."""
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for xyz, h in iter_particle_chunks(path, ("xyz", "h"), chunk_size):
+        support = radkern * h[:, None]
+        lo = np.minimum(lo, (xyz - support).min(axis=0))
+        hi = np.maximum(hi, (xyz + support).max(axis=0))
+    return lo, hi
 
 
 def snapshot_column_density(path, extent_cm=None, npix=512, axis=2, run: Run | None = None,
@@ -136,6 +147,7 @@ def snapshot_column_density(path, extent_cm=None, npix=512, axis=2, run: Run | N
     units = snap.units
     ia, ib = [k for k in range(3) if k != axis]
     box = snap.box
+    kernel = str(snap.header.get("kernel", "cubic"))
     period = (0.0, 0.0)
     periodic = (False, False)
     if box is not None:
@@ -145,13 +157,10 @@ def snapshot_column_density(path, extent_cm=None, npix=512, axis=2, run: Run | N
         if box is not None:
             extent = (box.lo[ia], box.hi[ia], box.lo[ib], box.hi[ib])
         else:
-            xyz = np.asarray(snap["xyz"])
-            h = np.asarray(snap["h"])
-            lo, hi = (xyz - 2 * h[:, None]).min(axis=0), (xyz + 2 * h[:, None]).max(axis=0)
+            lo, hi = _bounds(path, chunk_size, kernel_info(kernel).radkern)
             extent = (lo[ia], hi[ia], lo[ib], hi[ib])
     else:
         extent = tuple(float(e) / units.udist for e in extent_cm)
-    kernel = str(snap.header.get("kernel", "cubic"))
 
     def chunks():
         for xyz, m, h in iter_particle_chunks(path, ("xyz", "m", "h"), chunk_size):

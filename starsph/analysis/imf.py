@@ -6,7 +6,8 @@ Reference forms, as dN/dlog10 m (m in Msun), normalised here to one over [m_lo, 
   exp[-(log m - log m_c)^2 / (2 sigma^2)] with m_c = 0.079, sigma = 0.69 for m <= 1 and a
   power law m^-1.3 above (Salpeter's slope in log m), joined continuously at 1 Msun;
 * Chabrier (2003) eq. 18, systems (unresolved binaries): m_c = 0.22, sigma = 0.57, m^-1.3;
-* Chabrier (2005, ASSL 327, 41), eq. 3, single objects: m_c = 0.20, sigma = 0.55, m^-1.35;
+* Chabrier (2005, ASSL 327, 41), the revised form for single objects: m_c = 0.20,
+  sigma = 0.55, m^-1.35 above 1 Msun;
 * Kroupa (2001, MNRAS 322, 231), eq. 2: dN/dm ~ m^-alpha with alpha = 0.3, 1.3, 2.3 on
   [0.01, 0.08), [0.08, 0.5), [0.5, inf), continuous (dN/dlog m ~ m^(1 - alpha));
 * Salpeter (1955, ApJ 121, 161): alpha = 2.35 (used to show what a KS test rejects).
@@ -348,7 +349,7 @@ def _plot_range(samples, refs):
 
 def imf_histogram_figure(samples, refs, path, width=0.2, title=None) -> Path:
     """dN/dlog10 m per sample with Poisson error bars sqrt(N)/dlog m, and the reference forms
-    scaled to the sample's number of objects (linear axes, as Price & Bate 2008 fig. 12)."""
+    scaled to the sample's number of objects (linear axes, as in Price & Bate 2008)."""
     from ..problems._report import pyplot
     plt = pyplot()
     n = len(samples)

@@ -1,5 +1,5 @@
 """Star-formation histories: the number of sinks and the star-formation efficiency
-SFE = M_sinks / M_cloud against t / t_ff (Price & Bate 2008, MNRAS 385, 1820, figs 9-10;
+SFE = M_sinks / M_cloud against t / t_ff (Price & Bate 2008, MNRAS 385, 1820;
 Bate, Bonnell & Bromm 2003, MNRAS 339, 577), from each run's sink log (a row per sink per
 .ev row, :mod:`starsph.sinks.log`), with the onset of star formation (the first sink's
 formation time ``tbirth``; the first logged sink where no snapshot holds sinks yet).
