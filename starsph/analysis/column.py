@@ -300,7 +300,7 @@ def _nice_length(width: float) -> float:
     target = 0.25 * width
     power = 10.0 ** math.floor(math.log10(target))
     for step in (5.0, 2.0, 1.0):
-        if step * power <= target:
+        if step * power <= target * (1 + 1e-9):
             return step * power
     return power
 
@@ -349,7 +349,7 @@ def column_grid_figure(grid, runs, specs, path, unit="pc", nh2=False, mu_h2=MU_H
             ax.set_yticks([])
             cmapd = grid[i][j]
             if i == 0:
-                ax.set_title(f"t = {spec}", fontsize=10)
+                ax.set_title("last snapshot" if spec.last else f"t = {spec}", fontsize=10)
             if j == 0:
                 label = run.name if not run.params else f"{run.label}\n({run.name})"
                 ax.set_ylabel(label, fontsize=9)
