@@ -195,11 +195,19 @@ def test_parabolic_cleaning_only_removes_energy():
     assert expected < 0
 
 
-def test_momentum_conserved_without_tensile_correction():
-    sim, _ = lattice_state(ncell=8, alpha_B=1.0, alpha_init=1.0, alpha_min=1.0, alpha_max=1.0)
+@pytest.mark.parametrize("tensile", ["none", "always"])
+def test_momentum_conserved(tensile):
+    """Pair forces conserve momentum to round-off; the Borve source term does not (here its
+    net force is 2e-3 of sum m|f_Borve|), and its net is removed as a uniform acceleration."""
+    sim, _ = lattice_state(ncell=8, alpha_B=1.0, alpha_init=1.0, alpha_min=1.0, alpha_max=1.0,
+                           tensile=TENSILE_MODES[tensile])
     p = random_state(sim)
     total = np.sum(p.m * p.axyz, axis=1)
     assert np.abs(total).max() < 1e-13 * np.sum(p.m * np.abs(p.axyz))
+    if tensile == "always":
+        borve = sim._borve
+        net = np.abs(np.sum(p.m * borve, axis=1)).max()
+        assert net > 1e-3 * np.sum(p.m * np.abs(borve))        # what was removed was there
 
 
 # ----------------------------------------------------------------------------- external field

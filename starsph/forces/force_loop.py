@@ -13,7 +13,10 @@ ideal SPMHD (Price & Monaghan 2005; Price 2012, JCP 231, 759, eqs. 120-131), mu_
   dv_a/dt += sum_b m_b [(B_a B_a.rhat - B_a^2 rhat/2) o_a F_ab(h_a) + (a <-> b, h_b)]
              - fhat_a B_a sum_b m_b [B_a.rhat o_a F_ab(h_a) + B_b.rhat o_b F_ab(h_b)]
 the last term being the Borve et al. (2001) tensile-instability correction, applied in full for
-plasma beta < 2, ramped to zero between beta = 2 and 10 (as in Phantom), or always/never;
+plasma beta < 2, ramped to zero between beta = 2 and 10 (as in Phantom), or always/never.  It
+is not a pair force, so it does not conserve momentum (Price 2012 section 4.3.3): its net
+sum_a m_a f_a is removed by the caller as one uniform acceleration (see
+``Simulation._remove_net_borve_force``);
   d(B/rho)_a/dt = -o_a sum_b m_b v_ab (B_a.rhat) F_ab(h_a)
                   - sum_b m_b [psi_a o_a F_ab(h_a) + psi_b o_b F_ab(h_b)] rhat_ab
                   + sum_b m_b (alpha_B v_sig,B / 2) (B_a - B_b) Fbar_ab,
@@ -65,12 +68,13 @@ def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour
                start, end, right, skip, bmin, bmax, hmax, leaves,
                xyz, vxyz, u, m, h, rho, omega, pressure, cs, alpha, period,
                axyz, dudt, dt_particle,
-               mhd, mhd_par, Bxyz, psi, divv, dBevoldt, dpsidt, divB, curlB, selfgrav, zeta,
-               active, ibin, ibin_neigh):
+               mhd, mhd_par, Bxyz, psi, divv, dBevoldt, dpsidt, divB, curlB, borve, selfgrav,
+               zeta, active, ibin, ibin_neigh):
     """All derivatives of the ``active`` particles, added to ``axyz``.
 
     The MHD arrays (without ``mhd``) and ``zeta`` (without ``selfgrav``) may be empty and are
-    then not touched.  ``ibin_neigh`` receives the largest timestep bin ``ibin`` among each
+    then not touched; ``borve`` (3, N), if not empty, receives each active particle's Borve
+    acceleration (already included in ``axyz``), for the caller's momentum correction.  ``ibin_neigh`` receives the largest timestep bin ``ibin`` among each
     active particle's neighbours (for the timestep limiter).
     """
     alpha_B = mhd_par[MHD_ALPHA_B]
@@ -219,9 +223,12 @@ def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour
                             du -= 0.5 * res * (dBx * dBx + dBy * dBy + dBz * dBz)
             if mhd:
                 fhat = tensile_fraction(tensile, pressure[i], b2i)
-                ax -= fhat * Bxi * divb_sym
-                ay -= fhat * Byi * divb_sym
-                az -= fhat * Bzi * divb_sym
+                bvx, bvy, bvz = fhat * Bxi * divb_sym, fhat * Byi * divb_sym, fhat * Bzi * divb_sym
+                ax -= bvx
+                ay -= bvy
+                az -= bvz
+                if borve.shape[1] > 0:
+                    borve[0, i], borve[1, i], borve[2, i] = -bvx, -bvy, -bvz
                 divb *= cond_i
                 divB[i] = divb
                 curlB[0, i], curlB[1, i], curlB[2, i] = cbx * cond_i, cby * cond_i, cbz * cond_i

@@ -95,7 +95,7 @@ def zeta_acceleration(tree, xyz, m, h, omega, zeta, kernel: str = "cubic", out=N
                tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax, tree.hmax,
                tree.leaves, xyz, zeros3, zeros, m, h, np.ones(n), omega, zeros, zeros, zeros,
                _OPEN if period is None else period, out, zeros.copy(), zeros.copy(),
-               False, np.zeros(4), empty3, empty, zeros, empty3, empty, empty, empty3,
+               False, np.zeros(4), empty3, empty, zeros, empty3, empty, empty, empty3, empty3,
                True, zeta, np.ones(n, np.bool_), np.zeros(n, np.int8), np.zeros(n, np.int8))
     return out
 

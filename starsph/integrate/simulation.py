@@ -26,6 +26,7 @@ from ..density import density_pass
 from ..eos import BAROTROPIC, eos_pass
 from ..eos.barotropic import barotropic_internal_energy, barotropic_pass
 from ..forces import cullen_dehnen_update, force_pass
+from ..forces.force_loop import TENSILE_NONE
 from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
 from ..kernels.softening import softening_tables
 from .. import sinks as sinklib
@@ -59,6 +60,7 @@ class Simulation:
         periodic = self.period[self.period > 0]
         self._no_period = np.zeros(3)
         self._no_zeta = np.zeros(0)
+        self._borve = np.zeros((3, 0))           # Borve accelerations of the last evaluation
         self.hmax_allowed = (0.4999 * periodic.min() / self._radkern) if periodic.size else math.inf
         self.timers = dict.fromkeys(PHASES, 0.0)
         self.tree = None
@@ -135,11 +137,33 @@ class Simulation:
 
     def _mhd_arrays(self):
         """B, psi/c_h and the MHD outputs for the force loop (empty stand-ins without MHD)."""
+        empty3, empty = np.zeros((3, 0)), np.zeros(0)
         if not self.phys.mhd:
-            empty3, empty = np.zeros((3, 0)), np.zeros(0)
-            return empty3, empty, empty3, empty, empty, empty3
+            return empty3, empty, empty3, empty, empty, empty3, empty3
         p = self.state.particles
-        return p.Bxyz, p.psi, p.dBevoldt, p.dpsidt, p.divB, p.curlBxyz
+        borve = empty3
+        if self.phys.tensile != TENSILE_NONE:
+            if self._borve.shape[1] != p.n:
+                self._borve = np.zeros((3, p.n))
+            borve = self._borve
+        return p.Bxyz, p.psi, p.dBevoldt, p.dpsidt, p.divB, p.curlBxyz, borve
+
+    def _remove_net_borve_force(self):
+        """Remove the net force of the Borve tensile correction as one uniform acceleration.
+
+        The correction -fhat_a B_a (div B)_a (Borve et al. 2001) is a source term, not a pair
+        force, so sum_a m_a f_a != 0 where the field varies: in the turbulent magnetised cloud
+        it drove the centre of mass (|sum m v|/sum m|v| = 1e-3 per 0.01 Myr, against 1e-6
+        without it).  Subtracting its mass-weighted mean over the evaluated particles makes it
+        push no net momentum, and leaves every relative acceleration, and so the tensile
+        stabilisation, as it was: the mean is 2 % of sum m|f| there, 0.4 % of the rms
+        acceleration."""
+        p, act = self.state.particles, self._active_mask()
+        w = p.m[act]
+        if self.active is not None:      # block steps: weighted by the step each kick spans
+            w = w * (p.tick1[act] - p.tick0[act]).astype(np.float64)
+        mean = np.sum(w * self._borve[:, act], axis=1) / np.sum(w)
+        p.axyz[:, act] -= mean[:, None]
 
     def derivatives(self, dt_switch: float, extras=()):
         """Density, EOS, viscosity switch and forces at the current positions.
@@ -210,6 +234,8 @@ class Simulation:
         self.timers["force"] += t3 - t2
         if phys.mhd and self._has_B_ext:
             self._external_field_induction()
+        if phys.mhd and phys.tensile != TENSILE_NONE:
+            self._remove_net_borve_force()
         if phys.sinks:
             self._sink_potential_and_timestep()
         dt = float(self._dt_particle[self._active_mask()].min())
@@ -391,7 +417,8 @@ class Simulation:
         ok, failed, diag = sinklib.check_creation(
             icand, neigh, p.xyz, v_sync, p.m, p.h, p.rho, p.divv, p.poten, sinks,
             rho_crit=phys.rho_crit, r_acc=phys.r_acc, r_crit=phys.r_crit,
-            pressure=p.pressure, u=self._internal_energy(), B=p.Bxyz if phys.mhd else None,
+            pressure=p.pressure, B=p.Bxyz if phys.mhd else None,
+            u=self._internal_energy() if phys.sink_thermal == "internal" else None,
             thermal=phys.sink_thermal, magnetic=phys.sink_magnetic, kernel=phys.kernel,
             period=self.period)
         iorig = int(p.iorig[icand])
@@ -424,7 +451,8 @@ class Simulation:
         if self.phys.evolve_u:
             return p.u
         if self.phys.ieos == BAROTROPIC:
-            return barotropic_internal_energy(p.rho, p.pressure, *self._baro)
+            breaks, gammas, _, form = self._baro
+            return barotropic_internal_energy(p.rho, p.pressure, breaks, gammas, form)
         return 1.5 * p.pressure / p.rho
 
     def _bad_timestep_message(self) -> str:
