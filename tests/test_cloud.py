@@ -1,5 +1,7 @@
 """The collapsing-cloud problem end to end: sinks form, mass is conserved through formation and
 accretion, bad cloud and sink parameters get clear errors."""
+import re
+
 import numpy as np
 import pytest
 
@@ -9,12 +11,6 @@ from starsph.io.evfile import read_ev
 from starsph.io.snapshot import find_snapshots, read_snapshot
 
 
-# The default cloud is magnetised, in a medium, on individual steps; these make it the
-# hydrodynamic cloud in vacuum on global steps, whose numbers the tests below measured.
-HYDRO = ("mhd.enabled=false", "problem.mass_to_flux=null", "problem.medium=null",
-         "time.individual=false", "time.dt_max=null")
-
-
 def cloud_config(*overrides):
     return config_from_text(resolved_yaml(default_config("cloud")), overrides=overrides)
 
@@ -22,31 +18,69 @@ def cloud_config(*overrides):
 @pytest.fixture(scope="module")
 def cloud_run(tmp_path_factory):
     """The default cloud (the README's main job: magnetised, mu = 5, in a medium, individual
-    steps), which forms sinks at 0.108 and 0.111 Myr; stopped at 0.114 Myr rather than 0.12
-    (the steps after formation are short and CI time is precious)."""
+    steps), which forms sinks at 0.106 and 0.113 Myr; stopped at 0.114 Myr rather than 0.12
+    (the steps after formation are short and CI time is precious).  Snapshots at 0, 0.05,
+    0.1 and 0.114 Myr; the log records are kept for the tests."""
+    import logging
+
+    class Keep(logging.Handler):
+        def __init__(self):
+            super().__init__(logging.INFO)
+            self.messages = []
+
+        def emit(self, record):
+            self.messages.append(record.getMessage())
+
     out = tmp_path_factory.mktemp("cloud")
-    cfg = cloud_config("time.t_end=0.114 Myr", "time.dt_output=0.038 Myr")
-    driver.run(cfg, out, progress=False)
-    return cfg, out
+    cfg = cloud_config("time.t_end=0.114 Myr", "time.dt_output=0.05 Myr")
+    logger, keep = logging.getLogger("starsph"), Keep()
+    level = logger.level
+    logger.setLevel(logging.INFO)
+    logger.addHandler(keep)
+    try:
+        driver.run(cfg, out, progress=False)
+    finally:
+        logger.removeHandler(keep)
+        logger.setLevel(level)
+    return cfg, out, keep.messages
 
 
-def test_cloud_forms_sinks_and_conserves_mass(cloud_run):
-    cfg, out = cloud_run
+def test_cloud_forms_two_sinks_and_conserves_mass(cloud_run):
+    cfg, out, messages = cloud_run
     last = read_snapshot(find_snapshots(out, cfg.name)[-1])
-    assert last.sinks is not None and last.sinks.n >= 1
+    assert last.sinks is not None and last.sinks.n == 2          # as the README says
     ev = read_ev(out / f"{cfg.name}01.ev")
     assert ev["nsink"][-1] == last.sinks.n and ev["nsink"][0] == 0
     total = np.sum(last.particles.m) + np.sum(last.sinks.m)
     first = read_snapshot(find_snapshots(out, cfg.name)[0])
     assert total == pytest.approx(np.sum(first.particles.m), rel=1e-13)
     assert ev["msink"][-1] == pytest.approx(np.sum(last.sinks.m), rel=1e-12)
-    # every sink started at the density threshold, in a collapsing region
-    rho_crit = cfg.sinks.rho_crit
-    assert last.particles.rho.max() * last.units.udens < 1e3 * rho_crit.to_value("g/cm3")
+    # every sink started from gas just above the creation density, after 1.2 t_ff
+    rho_crit = cfg.sinks.rho_crit.to_value("g/cm3")
+    formed = [re.search(r"t = ([0-9.e+-]+) Myr: sink \d+ formed from \d+ particles .* at rho = "
+                        r"([0-9.e+-]+) g/cm3", m) for m in messages]
+    formed = [(float(f.group(1)), float(f.group(2))) for f in formed if f]
+    assert len(formed) == 2
+    for t_myr, rho in formed:
+        assert 0.1 < t_myr < 0.114 and rho_crit < rho < 1.5 * rho_crit, (t_myr, rho)
+    assert np.allclose(sorted(last.sinks.t_form * last.units.utime / 3.15576e13),
+                       [t for t, _ in formed], rtol=1e-4)
+
+
+def test_main_job_conserves_linear_momentum(cloud_run):
+    """|sum m v| / sum m|v| at 0.1 Myr, before any sink: 1.7e-4 measured (Phantom's jet
+    collapse, 1.1e5 particles: 1.6e-4).  It was 2.6e-2 while the Borve correction's net
+    force drove the centre of mass."""
+    cfg, out, _ = cloud_run
+    snap = read_snapshot(find_snapshots(out, cfg.name)[2])
+    assert snap.time * snap.units.utime / 3.15576e13 == pytest.approx(0.1, rel=1e-9)
+    p = snap.particles
+    ratio = np.linalg.norm(np.sum(p.m * p.vxyz, axis=1)) / np.sum(p.m * np.linalg.norm(p.vxyz, axis=0))
+    assert ratio < 5e-4, ratio
 
 
 def test_cloud_report_and_sink_log(cloud_run):
-    cfg, out = cloud_run
+    cfg, out, _ = cloud_run
     assert (out / f"{cfg.name}_column_density.png").stat().st_size > 10_000
     from starsph.sinks import read_sink_log
     log = read_sink_log(out / f"{cfg.name}_sinks.txt")
@@ -54,6 +88,23 @@ def test_cloud_report_and_sink_log(cloud_run):
     snap = load_snapshot(find_snapshots(out, cfg.name)[-1])
     assert len(snap.sinks["m"]) >= 1 and snap.quantity("temperature").unit == "K"
     assert np.all(snap["temperature"] >= 9.99)          # 10 K gas, warmer once compressed
+
+
+def test_underdense_cloud_gas_stays_at_the_cloud_temperature(cloud_run):
+    """Price & Bate (2008) keep all cloud gas isothermal: the medium's warm branch ends at
+    rho_cloud/7.5 (contrast 30), below anything the turbulent cloud reaches, so after the
+    turbulence has made regions at a fifth of the mean density every cloud particle is at
+    10 K (the old pressure plateau up to rho_cloud left a third of them at 10-50 K)."""
+    cfg, out, _ = cloud_run
+    snap = read_snapshot(find_snapshots(out, cfg.name)[1])            # 0.05 Myr
+    p = snap.particles
+    rho_c = cfg.problem.density(snap.units)
+    cloud = p.iorig < cfg.problem.n                                    # the cloud comes first
+    assert np.count_nonzero(cloud) > 7000                             # no sink has formed yet
+    assert p.rho[cloud].min() < 0.3 * rho_c                           # underdense regions exist
+    assert np.all(np.abs(p.temperature[cloud] - 10.0) < 1e-4)        # float32 on disk
+    medium = ~cloud & (p.rho < 1.5 * rho_c / cfg.problem.medium.density_contrast)
+    assert np.median(p.temperature[medium]) == pytest.approx(300.0, rel=1e-4)
 
 
 @pytest.mark.parametrize("override, message", [
@@ -69,29 +120,41 @@ def test_bad_cloud_input_names_the_key(override, message):
         cloud_config(*override)
 
 
-def test_restart_with_sinks_is_bitwise_identical(tmp_path):
-    """A cold (turbulence-free) 2000-particle cloud forms a central sink between 0.08 and
-    0.09 Myr; stopping at 0.09 Myr (a sink present) and restarting gives the uninterrupted
-    run's 0.1 Myr snapshot bit for bit, sinks included, and the same sink log."""
-    common = (*HYDRO, "problem.n=2000", "problem.turbulence=null", "sinks.r_acc=100 au",
-              "time.dt_output=0.01 Myr")
-    ref, out = tmp_path / "ref", tmp_path / "stopped"
-    driver.run(cloud_config(*common, "time.t_end=0.1 Myr"), ref, progress=False)
-    driver.run(cloud_config(*common, "time.t_end=0.09 Myr"), out, progress=False)
-    assert read_snapshot(find_snapshots(out, "cloud")[-1]).sinks.n == 1
-    driver.restart(out, overrides=["time.t_end=0.1 Myr"])
-    a = read_snapshot(find_snapshots(out, "cloud")[-1])
-    b = read_snapshot(find_snapshots(ref, "cloud")[-1])
-    assert (a.time, a.step) == (b.time, b.step)
-    for field in a.particles.fields:
-        if field.restart:
-            assert np.array_equal(getattr(a.particles, field.name),
-                                  getattr(b.particles, field.name)), field.name
-    sa, sb = a.sinks.to_snapshot_dict(), b.sinks.to_snapshot_dict()
-    assert sa.keys() == sb.keys()
-    for key in sa:
-        assert np.array_equal(sa[key], sb[key]), key
-    assert (out / "cloud_sinks.txt").read_text() == (ref / "cloud_sinks.txt").read_text()
+def test_restart_of_the_main_job_is_bitwise_identical(tmp_path):
+    """The README cloud's configuration (individual steps, MHD, self-gravity, sinks, the
+    periodic medium), made cold (no turbulence) and small (2000 particles) so that a central
+    sink forms between 0.08 and 0.09 Myr: restarted from its 0.08 Myr snapshot (no sink yet)
+    and from its 0.09 Myr snapshot (one sink), it gives the uninterrupted run's snapshots bit
+    for bit, sinks included, and the same .ev file and sink log."""
+    import shutil
+    cfg = cloud_config("problem.n=2000", "problem.turbulence=null", "sinks.r_acc=100 au",
+                       "time.dt_output=0.01 Myr", "time.t_end=0.1 Myr")
+    assert cfg.time.individual and cfg.mhd.enabled and cfg.problem.medium is not None
+    ref = tmp_path / "ref"
+    driver.run(cfg, ref, progress=False)
+    snaps = find_snapshots(ref, "cloud")
+    nsinks = [getattr(read_snapshot(path).sinks, "n", 0) for path in snaps]
+    assert nsinks[8] == 0 and nsinks[9] == 1
+    for stop, until in ((8, "0.09 Myr"), (9, "0.1 Myr")):
+        run_dir = tmp_path / f"stopped_{stop}"
+        shutil.copytree(ref, run_dir)
+        for later in find_snapshots(run_dir, "cloud")[stop + 1:]:
+            later.unlink()                                       # as if it had stopped there
+        driver.restart(run_dir, overrides=[f"time.t_end={until}"])
+        last = find_snapshots(run_dir, "cloud")[-1]
+        a, b = read_snapshot(last), read_snapshot(ref / last.name)
+        assert (a.time, a.step, a.dt_next) == (b.time, b.step, b.dt_next), last.name
+        for field in a.particles.fields:
+            if field.restart:
+                assert np.array_equal(getattr(a.particles, field.name),
+                                      getattr(b.particles, field.name)), (last.name, field.name)
+        sa, sb = a.sinks.to_snapshot_dict(), b.sinks.to_snapshot_dict()
+        assert sa.keys() == sb.keys()
+        for key in sa:
+            assert np.array_equal(sa[key], sb[key]), (last.name, key)
+        if until == "0.1 Myr":
+            for name in ("cloud01.ev", "cloud_sinks.txt"):
+                assert (run_dir / name).read_text() == (ref / name).read_text(), name
 
 
 def test_cloud_in_a_medium_starts_in_pressure_equilibrium():

@@ -504,3 +504,17 @@ def test_ev_empty_file_reads_as_empty_columns(tmp_path):
     EvFile(path, ["time", "ekin"]).close()
     table = read_ev(path)
     assert list(table) == ["time", "ekin"] and table["time"].shape == (0,)
+
+
+def test_ev_truncate_keeps_the_row_of_the_restart_time_rounded_up(tmp_path):
+    """A row written at t = 0.0060363786682999 reads back as 6.0363786683E-03 (11 digits,
+    rounded up): a restart from the snapshot at that t keeps the row and drops the next."""
+    path = tmp_path / "run01.ev"
+    t = 0.0060363786682999
+    with EvFile(path, ["time", "etot"]) as ev:
+        for time in (0.5 * t, t, t * (1 + 1e-7)):
+            ev.append({"time": time, "etot": 1.0})
+    assert read_ev(path)["time"][1] > t                        # as written, above t
+    with EvFile(path, ["time", "etot"]) as ev:
+        assert ev.truncate_after(t) == 1
+    assert len(read_ev(path)["time"]) == 2

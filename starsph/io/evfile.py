@@ -25,6 +25,13 @@ def format_header(columns: list[str]) -> str:
                          for i, label in enumerate(columns, start=1)) + "\n"
 
 
+def written_by(row_time: float, time: float) -> bool:
+    """True if a row whose time was written as ``row_time`` (11 significant digits, so within
+    5e-11 of the true time) belongs at or before ``time``: the rows of a restarted run up to
+    its snapshot are kept, the later ones dropped (steps are longer than 1e-10 of t)."""
+    return row_time <= time + 1e-10 * abs(time)
+
+
 def format_row(values) -> str:
     """One data row: every value as Fortran ``1pe18.10,1x``."""
     return "".join(f"{float(v):18.10E} " for v in values) + "\n"
@@ -102,7 +109,7 @@ class EvFile:
         """
         self._file.close()
         try:
-            return self._rewrite(lambda row: float(row[self._time_column]) <= time)
+            return self._rewrite(lambda row: written_by(float(row[self._time_column]), time))
         finally:
             self._file = open(self.path, "a")
 

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.evfile import written_by
+
 COLUMNS = ("time", "id", "m", "x", "y", "z", "vx", "vy", "vz", "spinx", "spiny", "spinz",
            "mdot", "macc")
 HEADER = ("# starsph sink time series v1 (code units, G = 1)\n"
@@ -103,7 +105,7 @@ class SinkLog:
         """Remove rows with time > ``time`` (restart from a snapshot); returns rows kept."""
         lines = self.path.read_text().splitlines(keepends=True)
         body = [ln for ln in lines[2:] if ln.endswith("\n") and ln.strip()
-                and float(ln.split(None, 1)[0]) <= time]
+                and written_by(float(ln.split(None, 1)[0]), time)]
         _atomic_write(self.path, HEADER + "".join(body))
         return len(body)
 
