@@ -2,39 +2,12 @@
 fsynced and renamed into place, so a reader never sees half a figure, map or table."""
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import math
-import os
-import secrets
 from pathlib import Path
 
-
-@contextlib.contextmanager
-def atomic_path(path):
-    """Yield a temporary path beside ``path``; on success it replaces ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    try:
-        yield tmp
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-
-
-def write_text(path, text: str) -> Path:
-    with atomic_path(path) as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-    return Path(path)
+from ..io.atomic import atomic_path, atomic_write_text as write_text  # noqa: F401
 
 
 def save_figure(fig, path, dpi=150) -> Path:

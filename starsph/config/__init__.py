@@ -12,7 +12,8 @@ from .schema import (KERNEL_HFACT, PROBLEM_CLASSES, PROBLEM_DEFAULTS, PROBLEMS,
                      State,
                      TimeConfig, UniformBoxProblem, UnitsConfig, ViscosityConfig, default_config)
 from .yamlio import (RESTART_KEYS, ConfigError, apply_override, config_from_text,
-                     dump_commented_yaml, load_config, resolved_yaml, restart_config)
+                     dump_commented_yaml, load_config, parse_yaml, resolved_yaml,
+                     restart_config)
 
 __all__ = [
     "LENGTH", "MASS", "TIME", "VELOCITY", "DENSITY", "SPECIFIC_ENERGY", "PRESSURE", "ENERGY",
@@ -23,5 +24,5 @@ __all__ = [
     "NumericsConfig", "OutputConfig", "State", "SodProblem", "SedovProblem",
     "KelvinHelmholtzProblem", "UniformBoxProblem", "default_config",
     "ConfigError", "load_config", "config_from_text", "apply_override", "dump_commented_yaml",
-    "resolved_yaml", "restart_config", "RESTART_KEYS",
+    "resolved_yaml", "restart_config", "RESTART_KEYS", "parse_yaml",
 ]

@@ -51,12 +51,11 @@ def load_config(path, overrides=()):
     return config_from_text(text, source=str(path), overrides=overrides)
 
 
-def config_from_text(text, source="<string>", overrides=()):
-    """As :func:`load_config`, from YAML text (``source`` names it in messages)."""
-    from .schema import RunConfig
-
+def parse_yaml(text, source="<string>"):
+    """YAML text as Python data (safe loader); a syntax error or a key given twice in one
+    mapping raises :class:`ConfigError` naming ``source`` and the line."""
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
+        return yaml.load(text, Loader=_UniqueKeyLoader)
     except DuplicateKeyError as exc:
         raise ConfigError(f"{source}: {exc}") from None
     except yaml.YAMLError as exc:
@@ -66,6 +65,13 @@ def config_from_text(text, source="<string>", overrides=()):
         if getattr(exc, "context", None):
             what += f" ({exc.context}" + (f" at line {ctx.line + 1})" if ctx else ")")
         raise ConfigError(f"{source}{where}: invalid YAML: {what}") from None
+
+
+def config_from_text(text, source="<string>", overrides=()):
+    """As :func:`load_config`, from YAML text (``source`` names it in messages)."""
+    from .schema import RunConfig
+
+    data = parse_yaml(text, source)
     if data is None:
         data = {}
     if not isinstance(data, dict):

@@ -8,11 +8,12 @@ three spaces, as ``sarracen.read_phantom_ev`` assumes; then one row per output, 
 """
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import atomic_write_text
 
 LABEL_WIDTH = 11           # Phantom's a11
 MAX_COLUMNS = 99           # two-digit column numbers
@@ -125,17 +126,8 @@ class EvFile:
                     kept.append(line)
             except ValueError:
                 continue                                   # unparsable row
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        try:
-            with open(tmp, "w") as out:
-                out.writelines(comments or [format_header(self.columns)])
-                out.writelines(kept)
-                out.flush()
-                os.fsync(out.fileno())
-            os.replace(tmp, self.path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+        atomic_write_text(self.path, "".join(comments or [format_header(self.columns)])
+                          + "".join(kept))
         return len(data) - len(kept)
 
     def close(self) -> None:

@@ -26,9 +26,7 @@ import functools
 import hashlib
 import json
 import logging
-import os
 import re
-import secrets
 import subprocess
 from pathlib import Path
 
@@ -40,6 +38,7 @@ from .. import __version__
 from ..fields import PARTICLE_FIELDS, FIELD_BY_NAME, Field
 from ..particles import ParticleSet
 from ..state import Box, SimState
+from .atomic import atomic_path
 from ..units import CodeUnits
 
 log = logging.getLogger(__name__)
@@ -538,14 +537,6 @@ def _write_state_group(f: h5py.File, state: SimState, header_elsewhere: list[str
         _write_value(extra, name, getattr(state, name))
 
 
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
 def write_snapshot(path, state: SimState, sinks=None) -> Path:
     """Write ``state`` (and ``sinks``) as one dual-view HDF5 snapshot, atomically.
 
@@ -563,8 +554,7 @@ def write_snapshot(path, state: SimState, sinks=None) -> Path:
     _check_particles(state.particles)
     sinks_on_disk = _prepare_sinks(sinks)
     nsinks = len(sinks_on_disk["xyz"]) if sinks_on_disk else 0
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    try:
+    with atomic_path(path) as tmp:
         with h5py.File(tmp, "x") as f:
             _write_root_attributes(f, state)
             header_elsewhere = _write_phantom_header(f, state, nsinks)
@@ -573,14 +563,6 @@ def write_snapshot(path, state: SimState, sinks=None) -> Path:
             _write_gadget_view(f, state, sinks_on_disk)
             _write_state_group(f, state, header_elsewhere)
             f.flush()
-        _fsync(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    with contextlib.suppress(OSError):     # make the rename itself durable (best effort)
-        _fsync(path.parent)
     return path
 
 

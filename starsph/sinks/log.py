@@ -19,40 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.atomic import atomic_write_text
 from ..io.evfile import written_by
 
 COLUMNS = ("time", "id", "m", "x", "y", "z", "vx", "vy", "vz", "spinx", "spiny", "spinz",
            "mdot", "macc")
 HEADER = ("# starsph sink time series v1 (code units, G = 1)\n"
           "# " + " ".join(COLUMNS) + "\n")
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path.parent, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-        _fsync_dir(path)
-    except BaseException:
-        if tmp.exists():
-            tmp.unlink()
-        raise
 
 
 def _format_rows(time: float, sinks) -> str:
@@ -71,7 +44,7 @@ class SinkLog:
         self.path = Path(path)
         self.fsync = fsync
         if not self.path.exists() or self.path.stat().st_size == 0:
-            _atomic_write(self.path, HEADER)
+            atomic_write_text(self.path, HEADER)
         else:
             self._check_and_repair()
 
@@ -106,7 +79,7 @@ class SinkLog:
         lines = self.path.read_text().splitlines(keepends=True)
         body = [ln for ln in lines[2:] if ln.endswith("\n") and ln.strip()
                 and written_by(float(ln.split(None, 1)[0]), time)]
-        _atomic_write(self.path, HEADER + "".join(body))
+        atomic_write_text(self.path, HEADER + "".join(body))
         return len(body)
 
     def read(self) -> dict[str, np.ndarray]:
