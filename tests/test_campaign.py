@@ -29,9 +29,9 @@ from starsph.io.snapshot import find_snapshots, read_snapshot
 REPO = Path(__file__).resolve().parents[1]
 MPIEXEC = Path(sys.executable).parent / "mpiexec"
 
-# tube_0p1 is the long member (20 snapshots after the initial one); tube_0p4 fails at once: its minimum timestep,
-# 0.9 of t_end, is larger than any step the tube can take (a collapsed timestep).  Its t_end
-# makes it the "longest" member, so the batch hands it out first.
+# tube_0p1 is the long member (20 snapshots after the initial one); tube_0p4 fails at once:
+# its minimum timestep, 0.9 of t_end, is larger than any step the tube can take (a collapsed
+# timestep).  Its t_end makes it the "longest" member, so the batch hands it out first.
 TINY = """\
 campaign: tiny
 description: three short Sod tubes and one that fails
@@ -155,6 +155,8 @@ def test_product_of_axes_in_file_order_with_names_from_parameters():
     assert m.config.name == "mu_inf_seed_2"                 # the run name is the member name
     mhd = camp.member("mu_10_seed_1").config
     assert mhd.mhd.enabled and mhd.problem.mass_to_flux == 10.0
+    # same N and t_end: an MHD update costs more (README benchmark), so MHD members go first
+    assert camp.member("mu_10_seed_1").cost > camp.member("mu_inf_seed_1").cost
 
 
 def test_zip_keys_vary_together_and_a_template_names_members():
@@ -312,6 +314,13 @@ def test_two_rank_mpirun_batch_runs_every_member_in_its_layout(batch, tiny_file)
         assert "campaign run" in attempt["command"] and attempt["host"]
         ranks.add(attempt["rank"])
     assert ranks == {0, 1}                 # both ranks ran members: rank 0 is not a manager
+    # a rank with nothing left waits without spinning on a core (MPICH's blocking waits poll)
+    waits = [tuple(map(float, m.groups())) for m in re.finditer(
+        r"waited ([\d.]+) s for the other ranks \(([\d.]+) s of CPU\)",
+        (out / "campaign.log").read_text())]
+    assert len(waits) == 2
+    wall, cpu = max(waits)
+    assert wall > 0.5 and cpu < 0.2 * wall, waits
     assert len(find_snapshots(out / "tube_0p1", "tube_0p1")) == 21
 
 

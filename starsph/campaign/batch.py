@@ -51,11 +51,12 @@ def sbatch_script(campaign: Campaign, campaign_file, out_dir, *, nodes: int, ran
     command = shlex.join(launch + run)
     n = len(campaign.members)
     longest = max(m.cost for m in campaign.members)
+    def plural(k, word):
+        return f"{k} {word}{'' if k == 1 else 's'}"
     lines = [
         "#!/bin/bash",
-        f"# starsph campaign {campaign.name!r}: {n} member{'s' if n != 1 else ''} on {nodes} "
-        f"node{'s' if nodes != 1 else ''} x {ranks_per_node} rank{'s' if ranks_per_node != 1 else ''}"
-        f", {threads} thread{'s' if threads != 1 else ''} per member.",
+        f"# starsph campaign {campaign.name!r}: {plural(n, 'member')} on {plural(nodes, 'node')} "
+        f"x {plural(ranks_per_node, 'rank')}, {plural(threads, 'thread')} per member.",
         f"# Written by starsph {__version__} ('starsph campaign batch') on {now_iso()}.",
         "# Submit with 'sbatch THIS_FILE'. After a time-out or a crash, submit it again: finished",
         "# members are left alone, the others resume from their newest valid snapshot.",

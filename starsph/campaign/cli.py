@@ -56,7 +56,7 @@ def expand(file, overrides):
     rows = [[m.name, *[value_text(m.parameters[k]) for k in camp.swept_keys], m.particles,
              format_quantity(m.config.time.t_end), f"{m.cost:.3g}", order[m.name]]
             for m in camp.members]
-    header = ["name", *camp.swept_keys, "particles~", "t_end", "N*t_end [s]", "start order"]
+    header = ["name", *camp.swept_keys, "particles~", "t_end", "cost N*t_end*w", "start order"]
     click.echo(f"campaign {camp.name} (base {camp.base}): {len(camp.members)} member"
                f"{'s' if len(camp.members) != 1 else ''}"
                + (f", sweep over {', '.join(camp.swept_keys)}" if camp.swept_keys else ""))

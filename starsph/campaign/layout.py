@@ -173,10 +173,12 @@ def cloud_mass_msun(cfg) -> float | None:
 
 
 def wall_so_far(status: dict) -> float:
-    wall = float(status.get("wall_s", 0.0) or 0.0)
+    """Wall seconds spent on the member over all attempts, up to now if it is running (up to
+    its last snapshot if it was killed)."""
     if effective_state(status) == "running" and status.get("attempt_started_unix"):
-        wall += max(0.0, time.time() - float(status["attempt_started_unix"]))
-    return wall
+        return float(status.get("wall_before_attempt_s", 0.0) or 0.0) + \
+            max(0.0, time.time() - float(status["attempt_started_unix"]))
+    return float(status.get("wall_s", 0.0) or 0.0)
 
 
 # ----------------------------------------------------------------------------- tables
@@ -272,10 +274,17 @@ def status_table(root, campaign) -> str:
         row = member_row(root, m)
         counts[row["state"]] += 1
         t, t_end = row["t"], row["t_end"]
+        factor, unit = 1.0, ""
+        if m.config is not None:                      # Myr for astrophysical code units
+            from ..units import Clock
+            clock = Clock(m.config.units.code_units())
+            if clock.physical:
+                factor, unit = clock.time_factor, f" {clock.time_unit}"
+        end = f"{t_end * factor:.4g}{unit}" if t_end else "-"
         if t is None:
-            tt, frac = f"- / {t_end:.4g}" if t_end else "-", "0%"
+            tt, frac = f"- / {end}", "0%"
         else:
-            tt = f"{t:.4g} / {t_end:.4g}"
+            tt = f"{t * factor:.4g} / {end}"
             frac = f"{100 * t / t_end:.0f}%" if t_end else ""
         lines.append([m.name, row["state"], tt, frac, str(row["n_sinks"]),
                       f"{row['m_sinks_Msun']:.3g}" if row["n_sinks"] else "0",

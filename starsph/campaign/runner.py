@@ -30,9 +30,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .layout import (atomic_write, config_path, member_dir, now_iso, read_campaign_record,
-                     read_status, update_status, write_campaign_yaml, write_members_csv,
-                     write_summary_csv)
+from .layout import (atomic_write, config_path, member_dir, member_progress, now_iso,
+                     read_campaign_record, read_status, update_status, write_campaign_yaml,
+                     write_members_csv, write_summary_csv)
 from .provenance import attempt_record, end_attempt, start_attempt
 from .spec import Campaign, CampaignError, Member
 
@@ -257,7 +257,12 @@ def prepare(campaign: Campaign, root: Path, only=(), resets=(), lock: CampaignLo
             update_status(root, m.name, state="pending", campaign=campaign.name, member=m.name)
     chosen = [m for m in campaign.members if not only or m.name in only]
     todo = [m for m in chosen if read_status(root, m.name)["state"] != "done"]
-    todo.sort(key=lambda m: -m.cost)                     # stable: file order among equals
+
+    def remaining(m):                 # N * t_end, times the fraction of t_end still to run
+        prog = member_progress(root, m.name)
+        done = prog["t"] / prog["t_end"] if prog["t"] is not None and prog["t_end"] else 0.0
+        return m.cost * max(0.0, 1.0 - done)
+    todo.sort(key=lambda m: -remaining(m))              # stable: file order among equals
     claims = root / ".claims"
     if claims.exists():
         shutil.rmtree(claims, ignore_errors=True)        # a killed batch's stale claims
@@ -313,8 +318,7 @@ def run_member(campaign: Campaign, member: Member, root: Path, rank: int, size: 
     import numba
 
     from .. import driver
-    from ..io.snapshot import SnapshotError, find_snapshots, latest_valid_snapshot, read_snapshot
-    from .layout import member_progress
+    from ..io.snapshot import find_snapshots, latest_valid_snapshot, read_snapshot
 
     name, folder = member.name, member_dir(root, member.name)
     threads_before = numba.get_num_threads()
@@ -328,7 +332,8 @@ def run_member(campaign: Campaign, member: Member, root: Path, rank: int, size: 
                   host=socket.gethostname(), pid=os.getpid(), threads=threads,
                   attempts=int(previous.get("attempts", 0) or 0) + 1,
                   started=previous.get("started") or now_iso(), attempt_started=now_iso(),
-                  attempt_started_unix=t0, ended=None, message="",
+                  attempt_started_unix=t0, wall_before_attempt_s=wall_before, ended=None,
+                  message="",
                   resumed_from=latest.name if latest else None)
     start_attempt(root, campaign.name, name,
                   attempt_record(rank, size, threads, latest.name if latest else None))
@@ -373,7 +378,7 @@ def run_member(campaign: Campaign, member: Member, root: Path, rank: int, size: 
         run_log.removeHandler(handler)
         handler.close()
         raise
-    except (Exception, SnapshotError) as exc:           # noqa: BLE001 - isolation is the point
+    except Exception as exc:                            # noqa: BLE001 - isolation is the point
         state = "failed"
         message = f"{type(exc).__name__}: {exc}"
         run_log.error("member %s failed: %s", name, message, exc_info=True)
@@ -388,7 +393,6 @@ def run_member(campaign: Campaign, member: Member, root: Path, rank: int, size: 
 
 
 def _finish_member(root, name, state, message, wall):
-    from .layout import member_progress
     prog = member_progress(root, name)
     update_status(root, name, state=state, message=message, ended=now_iso(), wall_s=wall,
                   t=prog["t"], snapshot=prog["snapshot"], n_sinks=prog["n_sinks"],
@@ -489,7 +493,10 @@ def _run(campaign, root, only, resets, threads, comm, rank, size, handlers) -> i
                         "%s: %s in %.0f s%s", name, out.state, out.wall_s,
                         f": {_short(out.message)}" if out.message else "")
             if comm is not None:
+                wall0, cpu0 = time.perf_counter(), time.process_time()
                 _quiet_wait(comm.Ibarrier())
+                log.info("waited %.1f s for the other ranks (%.2f s of CPU)",
+                         time.perf_counter() - wall0, time.process_time() - cpu0)
                 gathered = comm.gather(outcomes, root=0)
             else:
                 gathered = [outcomes]
@@ -526,7 +533,7 @@ def _report(campaign, root, outcomes, stop, wall, plan) -> int:
              len(not_started), wall, root / "summary.csv")
     for o in failed:
         log.error("failed: %s: %s", o.name, _short(o.message))
-    if stop.requested or interrupted:
+    if interrupted or not_started:
         log.warning("interrupted by %s: %s; run the same command again to resume",
                     stop.signal or "a signal", ", ".join([o.name for o in interrupted]
                                                          + not_started) or "nothing left")

@@ -82,8 +82,9 @@ class Member:
 
     @property
     def cost(self) -> float:
-        """The scheduling estimate N * t_end (particle seconds)."""
-        return float(self.particles) * self.t_end_s
+        """The scheduling estimate N * t_end * w (particle seconds), w the relative cost of a
+        particle update with this member's physics (:func:`update_weight`)."""
+        return float(self.particles) * self.t_end_s * update_weight(self.config)
 
     @property
     def resolved_yaml(self) -> str:
@@ -188,7 +189,8 @@ def campaign_from_text(text, source="<string>", base_dir=None, default_name="cam
     swept = [k for axis in axes for k in axis]
     for key in swept:
         if key in overrides:
-            where = "--set" if any(_parse_cli_override(i)[0] == key for i in cli_overrides) else "set"
+            from_cli = any(_parse_cli_override(i)[0] == key for i in cli_overrides)
+            where = "--set" if from_cli else "set"
             raise CampaignError(f"{source}: {where} {key}: this key is swept (sweep.{key}); set "
                                 "it in one place only")
     labels = _labels(data.get("labels"), swept, source)
@@ -443,6 +445,16 @@ def _example_template(campaign: Campaign) -> str:
 
 
 # ----------------------------------------------------------------------------- cost estimate
+def update_weight(cfg) -> float:
+    """Relative cost of one particle update: 1 for hydrodynamics, times 1.4 with SPMHD and 2.1
+    with self-gravity (the README's benchmark: sedov 1.03e5, orszag_tang 7.2e4, cloud 4.9e4
+    updates/s per core).  It only orders members, so that with equal N and t_end the MHD
+    members start first."""
+    if cfg is None:
+        return 1.0
+    return (1.4 if cfg.mhd.enabled else 1.0) * (2.1 if cfg.gravity.enabled else 1.0)
+
+
 def t_end_seconds(cfg) -> float:
     units = cfg.units.code_units()
     return to_code(cfg.time.t_end, units, TIME) * units.utime
