@@ -17,7 +17,6 @@ import csv
 import io
 import json
 import os
-import secrets
 import socket
 import statistics
 import time
@@ -25,43 +24,17 @@ from pathlib import Path
 
 import yaml
 
+from ..io.atomic import atomic_write_text
+
 STATES = ("pending", "running", "done", "failed", "interrupted")
 MSUN_G = 1.98847e33
 MYR_S = 3.15576e13
 
 
 # ----------------------------------------------------------------------------- atomic files
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def atomic_write(path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder, fsync, rename."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            tmp.unlink()
-        except OSError:
-            pass
-        raise
-    _fsync_dir(path.parent)
-    return path
+    """Write ``text`` to ``path`` atomically (temporary file, fsync, rename)."""
+    return atomic_write_text(path, text)
 
 
 def write_json(path, data) -> Path:

@@ -34,7 +34,7 @@ from pathlib import Path
 import yaml
 
 from ..config import (PROBLEMS, SETUPS, TIME, ConfigError, RunConfig, config_from_text,
-                      default_config, resolved_yaml, to_code)
+                      default_config, parse_yaml, resolved_yaml, to_code)
 
 NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 TOP_KEYS = ("campaign", "description", "base", "set", "sweep", "member_name", "labels", "threads")
@@ -49,25 +49,6 @@ KNOWN_LABELS = {
 
 class CampaignError(ConfigError):
     """An invalid campaign file or campaign folder; ``str(exc)`` is the message for users."""
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """The safe loader, refusing a key given twice in one mapping (PyYAML would keep the last
-    one silently, dropping a sweep axis)."""
-
-    def construct_mapping(self, node, deep=False):
-        seen = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)
-            line = key_node.start_mark.line + 1
-            try:
-                if key in seen:
-                    raise CampaignError(f"{key}: the key appears twice in one mapping, at lines "
-                                        f"{seen[key]} and {line}; keep one")
-                seen[key] = line
-            except TypeError:                            # unhashable: the base class reports it
-                pass
-        return super().construct_mapping(node, deep)
 
 
 @dataclass
@@ -156,14 +137,9 @@ def campaign_from_text(text, source="<string>", base_dir=None, default_name="cam
                        cli_overrides=()) -> Campaign:
     """As :func:`load_campaign`, from YAML text."""
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
-    except CampaignError as exc:
-        raise CampaignError(f"{source}: {exc}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise CampaignError(f"{source}{where}: invalid YAML: "
-                            f"{getattr(exc, 'problem', None) or exc}") from None
+        data = parse_yaml(text, source)           # refuses a key given twice, naming lines
+    except ConfigError as exc:
+        raise CampaignError(str(exc)) from None
     if not isinstance(data, dict):
         raise CampaignError(f"{source}: a campaign file is a mapping with the keys "
                             f"{', '.join(TOP_KEYS)}")
@@ -232,7 +208,7 @@ def _base(base, source, base_dir):
                             f"(no file {path})")
     from ..config import load_config
     load_config(path)                                  # its own errors name the file
-    return yaml.safe_load(path.read_text(encoding="utf-8")) or {}, str(path.resolve())
+    return parse_yaml(path.read_text(encoding="utf-8"), str(path)) or {}, str(path.resolve())
 
 
 def _mapping(value, what, source) -> dict:
