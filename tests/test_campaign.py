@@ -407,9 +407,11 @@ def test_kill_and_resume_is_bitwise_and_leaves_finished_members_alone(batch, tin
     assert not list(out.rglob("*.tmp"))
 
 
+@pytest.mark.mpi                     # uses the 2-rank mpirun batch (module fixture)
 def test_sigterm_lets_the_running_member_finish_its_snapshot(batch, tiny_file, tmp_path,
                                                               invoke_cli):
-    """Without mpirun the members run one after another in this one process."""
+    """Without mpirun the members run one after another in this one process; the resumed
+    member's final snapshot is compared with the 2-rank batch's."""
     reference = batch[0]
     out = tmp_path / "tiny"
     proc = subprocess.Popen(campaign_cmd("run", tiny_file, "--out", out, "--only", "tube_0p1"),
@@ -449,6 +451,7 @@ def batch_copy(batch, tmp_path):
     return copy
 
 
+@pytest.mark.mpi                     # uses the 2-rank mpirun batch (module fixture)
 def test_a_folder_of_another_campaign_is_refused(batch_copy, tmp_path, invoke_cli):
     other = tmp_path / "other.yaml"
     other.write_text(TINY.replace("campaign: tiny", "campaign: other"))
@@ -459,6 +462,7 @@ def test_a_folder_of_another_campaign_is_refused(batch_copy, tmp_path, invoke_cl
     assert fingerprint(batch_copy) == before
 
 
+@pytest.mark.mpi                     # uses the 2-rank mpirun batch (module fixture)
 def test_a_changed_member_config_is_refused_until_reset(batch, batch_copy, tiny_file, invoke_cli):
     before = fingerprint(batch_copy)
     res = invoke_cli(["campaign", "run", tiny_file, "--out", batch_copy,
