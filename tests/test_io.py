@@ -424,13 +424,14 @@ def test_find_snapshots_sorted_by_number(tmp_path, state):
 
 def test_hidden_temporary_name(tmp_path, state, monkeypatch):
     seen = []
-    real_replace = snapshot.os.replace
+    from starsph.io import atomic
+    real_replace = atomic.os.replace
 
     def spy(src, dst):
         seen.append((str(src), str(dst)))
         real_replace(src, dst)
 
-    monkeypatch.setattr(snapshot.os, "replace", spy)
+    monkeypatch.setattr(atomic.os, "replace", spy)
     path = write(tmp_path, state)
     (src, dst), = seen
     assert dst == str(path)

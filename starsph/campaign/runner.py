@@ -251,6 +251,7 @@ def prepare(campaign: Campaign, root: Path, only=(), resets=(), lock: CampaignLo
     write_members_csv(root, campaign)
     for m in campaign.members:
         member_dir(root, m.name).mkdir(exist_ok=True)
+        _remove_stale_temporaries(member_dir(root, m.name))      # of a killed batch's writes
         if not config_path(root, m.name).is_file():
             atomic_write(config_path(root, m.name), m.resolved_yaml)
         if read_status(root, m.name).get("updated") is None:
@@ -393,11 +394,14 @@ def run_member(campaign: Campaign, member: Member, root: Path, rank: int, size: 
 
 
 def _finish_member(root, name, state, message, wall):
+    """Close the attempt's provenance record, then the status: a batch killed between the
+    two leaves the member unfinished (it is resumed and ends at once), never "done" with an
+    open record."""
     prog = member_progress(root, name)
+    end_attempt(root, name, state, wall)
     update_status(root, name, state=state, message=message, ended=now_iso(), wall_s=wall,
                   t=prog["t"], snapshot=prog["snapshot"], n_sinks=prog["n_sinks"],
                   pid=os.getpid())
-    end_attempt(root, name, state, wall)
 
 
 # ----------------------------------------------------------------------------- the batch
