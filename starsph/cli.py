@@ -138,8 +138,11 @@ def bench(problem, n, steps, threads, kernel):
     click.echo(format_result(benchmark(problem, n, steps, threads, kernel)))
 
 
-main.add_command(__import__("starsph.campaign.cli", fromlist=["campaign"]).campaign)
-main.add_command(__import__("starsph.analysis.cli", fromlist=["analyse"]).analyse)
+from .analysis.cli import analyse  # noqa: E402  (subcommand groups of their own packages)
+from .campaign.cli import campaign  # noqa: E402
+
+main.add_command(campaign)
+main.add_command(analyse)
 
 if __name__ == "__main__":
     main()
