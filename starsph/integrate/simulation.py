@@ -154,10 +154,10 @@ class Simulation:
         The correction -fhat_a B_a (div B)_a (Borve et al. 2001) is a source term, not a pair
         force, so sum_a m_a f_a != 0 where the field varies: in the turbulent magnetised cloud
         it drove the centre of mass (|sum m v|/sum m|v| = 1e-3 per 0.01 Myr, against 1e-6
-        without it).  Subtracting its mass-weighted mean over the evaluated particles makes it
-        push no net momentum, and leaves every relative acceleration, and so the tensile
-        stabilisation, as it was: the mean is 2 % of sum m|f| there, 0.4 % of the rms
-        acceleration."""
+        without it).  Subtracting its mean over the evaluated particles, weighted by mass and,
+        under block steps, by the step length its kicks span, makes it push no net momentum
+        and leaves every relative acceleration, and so the tensile stabilisation, as it was:
+        the mean is 2 % of sum m|f| there, 0.4 % of the rms acceleration."""
         p, act = self.state.particles, self._active_mask()
         w = p.m[act]
         if self.active is not None:      # block steps: weighted by the step each kick spans
