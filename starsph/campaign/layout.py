@@ -24,11 +24,12 @@ from pathlib import Path
 
 import yaml
 
+from .. import constants
 from ..io.atomic import atomic_write_text
 
 STATES = ("pending", "running", "done", "failed", "interrupted")
-MSUN_G = 1.98847e33
-MYR_S = 3.15576e13
+MSUN_G = constants.solar_mass          # the analyses' solar mass, so their tables agree
+MYR_S = 1e6 * constants.year
 
 
 # ----------------------------------------------------------------------------- atomic files
