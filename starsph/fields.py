@@ -5,6 +5,7 @@ in the Phantom-style view (``/particles``) and the GADGET-style view (``/PartTyp
 snapshot, its physical dimension (exponents of length, mass, time in code units), its on-disk
 dtype, and whether a restart needs it.  Readers, writers, ``starsph info`` and the docs table
 are all generated from :data:`PARTICLE_FIELDS` (docs/design.md, Field registry and snapshots).
+:data:`SINK_COLUMNS` does the same for the sink arrays (``SinkSet``, ``/sinks``, the sink log).
 """
 from __future__ import annotations
 
@@ -113,3 +114,59 @@ def allocate(field: Field, n: int) -> np.ndarray:
     """A zeroed in-memory array for ``field`` with ``n`` particles."""
     shape = (n,) if field.ncomp == 1 else (field.ncomp, n)
     return np.zeros(shape, dtype=field.dtype)
+
+
+# -- sinks: the one declaration of the sink arrays -----------------------------------------
+
+
+@dataclass(frozen=True)
+class SinkColumn:
+    """One sink array: its :class:`~starsph.sinks.SinkSet` attribute and its snapshot column.
+
+    ``field.name`` is the ``/sinks`` dataset and sink-dict key (Phantom's ``xyzmh_ptmass_label``
+    names, src/main/part.F90, for the first nine); ``field.dims``, ``unit``, ``description`` and
+    ``gadget`` (``/PartType5``) are as for a particle field.  The SinkSet, the snapshot writer and
+    readers, :mod:`starsph.io.readers` and the sink log all read this table.
+    """
+    attr: str                        # SinkSet attribute: (n,) or (3, n), field.dtype
+    field: Field
+    unit_attributes: bool = True     # False: the dataset carries no unit attributes (layout 1)
+    required: bool = False           # every sink dict and /sinks group has it
+
+
+SINK_COLUMNS: tuple[SinkColumn, ...] = (
+    SinkColumn("xyz", Field("xyz", 3, "float64", (1, 0, 0), "sink position", True, "Coordinates",
+                            "cm"), required=True),
+    SinkColumn("vxyz", Field("vxyz", 3, "float64", (1, 0, -1), "sink velocity", True,
+                             "Velocities", "cm s-1"), required=True),
+    SinkColumn("m", Field("m", 1, "float64", (0, 1, 0), "sink mass", True, "Masses", "g"),
+               required=True),
+    SinkColumn("r_acc", Field("h", 1, "float64", (1, 0, 0), "sink accretion radius", True,
+                              "SinkRadius", "cm"), required=True),
+    SinkColumn("h_soft", Field("hsoft", 1, "float64", (1, 0, 0),
+                               "sink gravitational softening length", True, None, "cm")),
+    SinkColumn("macc", Field("maccreted", 1, "float64", (0, 1, 0), "mass accreted since formation",
+                             True, None, "g")),
+    SinkColumn("spin", Field("spinxyz", 3, "float64", (2, 1, -1), "sink spin angular momentum",
+                             True, None, "g cm2 s-1")),
+    SinkColumn("t_form", Field("tbirth", 1, "float64", (0, 0, 1), "formation time", True, None,
+                               "s")),
+    SinkColumn("id", Field("id", 1, "int64", (0, 0, 0), "unique sink identifier", True,
+                           "ParticleIDs")),
+    SinkColumn("mdot", Field("mdot", 1, "float64", (0, 1, -1),
+                             "accretion rate over the last output interval", True, None,
+                             "g s-1")),
+    # accretion-rate bookkeeping (SinkSet.close_mdot_window), plain columns in layout 1
+    SinkColumn("dm_window", Field("dm_window", 1, "float64", (0, 1, 0),
+                                  "mass accreted since t_window", True, None, "g"),
+               unit_attributes=False),
+    SinkColumn("t_window", Field("t_window", 1, "float64", (0, 0, 1),
+                                 "start of the current accretion-rate window", True, None, "s"),
+               unit_attributes=False),
+)
+
+SINK_COLUMN_BY_ATTR = {c.attr: c for c in SINK_COLUMNS}
+# the sink columns written with unit attributes, by snapshot name
+SINK_FIELDS: tuple[Field, ...] = tuple(c.field for c in SINK_COLUMNS if c.unit_attributes)
+SINK_FIELD_BY_NAME = {f.name: f for f in SINK_FIELDS}
+REQUIRED_SINK_KEYS = tuple(c.field.name for c in SINK_COLUMNS if c.required)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from starsph.fields import FEATURES, PARTICLE_FIELDS
-from starsph.io import evfile, snapshot
+from starsph.io import evfile, writer
 from starsph.io.evfile import EvFile, read_ev
 from starsph.io.snapshot import (
     SnapshotError,
@@ -306,7 +306,7 @@ def test_failed_write_leaves_nothing(tmp_path, state, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("disk full (simulated)")
 
-    monkeypatch.setattr(snapshot, "_write_gadget_view", broken)
+    monkeypatch.setattr(writer, "_write_gadget_view", broken)
     with pytest.raises(RuntimeError, match="simulated"):
         write(tmp_path, state)
     assert list(tmp_path.iterdir()) == []
@@ -315,7 +315,7 @@ def test_failed_write_leaves_nothing(tmp_path, state, monkeypatch):
 def test_failed_write_keeps_previous_file(tmp_path, state, monkeypatch):
     path = write(tmp_path, state)
     before = path.read_bytes()
-    monkeypatch.setattr(snapshot, "_write_state_group",
+    monkeypatch.setattr(writer, "_write_state_group",
                         lambda *a, **k: (_ for _ in ()).throw(OSError("simulated")))
     state.step += 1
     with pytest.raises(OSError, match="simulated"):

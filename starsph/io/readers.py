@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .snapshot import GYR_S, load_snapshot
+from .api import load_snapshot
+from .layout import GYR_S
 
 __all__ = ["to_yt", "to_pynbody", "to_plonk", "to_sarracen", "yt_unit_base"]
 
@@ -247,8 +248,7 @@ def _sarracen_units(columns, snap, sink: bool = False):
     """A pandas Series of code-to-cgs factors per column (1 for kelvin, NaN where unknown)."""
     import pandas as pd
 
-    from ..fields import FIELD_BY_NAME
-    from .snapshot import SINK_FIELD_BY_NAME
+    from ..fields import FIELD_BY_NAME, SINK_FIELD_BY_NAME
 
     registry = SINK_FIELD_BY_NAME if sink else FIELD_BY_NAME
     factors = []

@@ -19,21 +19,41 @@ from pathlib import Path
 
 import numpy as np
 
+from ..fields import SINK_COLUMN_BY_ATTR
 from ..io.atomic import atomic_write_text
 from ..io.evfile import written_by
 
-COLUMNS = ("time", "id", "m", "x", "y", "z", "vx", "vy", "vz", "spinx", "spiny", "spinz",
-           "mdot", "macc")
+# The SinkSet arrays the log records, in column order (their shapes and dtypes: the sink
+# declaration, fields.SINK_COLUMNS); a vector ``<p>xyz`` or ``<p>`` gives ``<p>x <p>y <p>z``.
+LOGGED = ("id", "m", "xyz", "vxyz", "spin", "mdot", "macc")
+
+
+def _log_names(attr: str) -> tuple[str, ...]:
+    if SINK_COLUMN_BY_ATTR[attr].field.ncomp == 1:
+        return (attr,)
+    stem = attr[:-3] if attr.endswith("xyz") else attr
+    return tuple(stem + axis for axis in "xyz")
+
+
+COLUMNS = ("time",) + tuple(name for attr in LOGGED for name in _log_names(attr))
+INT_COLUMNS = tuple(name for attr in LOGGED if SINK_COLUMN_BY_ATTR[attr].field.dtype == "int64"
+                    for name in _log_names(attr))
 HEADER = ("# starsph sink time series v1 (code units, G = 1)\n"
           "# " + " ".join(COLUMNS) + "\n")
 
 
 def _format_rows(time: float, sinks) -> str:
+    arrays = [getattr(sinks, attr) for attr in LOGGED]
     rows = []
     for j in range(sinks.n):
-        vals = (sinks.m[j], *sinks.xyz[:, j], *sinks.vxyz[:, j], *sinks.spin[:, j],
-                sinks.mdot[j], sinks.macc[j])
-        rows.append(f"{time:.17g} {int(sinks.id[j])} " + " ".join(f"{float(v):.17g}" for v in vals))
+        cells = [f"{time:.17g}"]
+        for a in arrays:
+            values = a[:, j] if a.ndim == 2 else a[j:j + 1]
+            if a.dtype.kind in "iu":
+                cells += [str(int(v)) for v in values]
+            else:
+                cells += [f"{float(v):.17g}" for v in values]
+        rows.append(" ".join(cells))
     return "".join(r + "\n" for r in rows)
 
 
@@ -100,11 +120,11 @@ def read_sink_log(path, sink_id: int | None = None) -> dict[str, np.ndarray]:
     rows = [r for r in rows if len(r) == len(COLUMNS)]
     if rows:
         table = np.array(rows, dtype=object)
-        out = {name: table[:, k].astype(np.float64) for k, name in enumerate(COLUMNS)}
-        out["id"] = table[:, 1].astype(np.int64)
+        out = {name: table[:, k].astype(np.int64 if name in INT_COLUMNS else np.float64)
+               for k, name in enumerate(COLUMNS)}
     else:
-        out = {name: np.zeros(0) for name in COLUMNS}
-        out["id"] = np.zeros(0, dtype=np.int64)
+        out = {name: np.zeros(0, dtype=np.int64 if name in INT_COLUMNS else np.float64)
+               for name in COLUMNS}
     if sink_id is not None:
         sel = out["id"] == sink_id
         out = {k: v[sel] for k, v in out.items()}

@@ -26,17 +26,15 @@ from __future__ import annotations
 
 import numpy as np
 
-SCALARS = ("m", "r_acc", "h_soft", "macc", "t_form", "dm_window", "t_window", "mdot")
-VECTORS = ("xyz", "vxyz", "spin")
+from ..fields import REQUIRED_SINK_KEYS, SINK_COLUMNS
 
-# SinkSet attribute -> column name in the dict that io.snapshot.write_snapshot takes
-# (Phantom's names, ``xyzmh_ptmass_label`` in src/main/part.F90; the last three are
-# starsph extras, written by the snapshot module without unit attributes).
-SNAPSHOT_NAMES = {
-    "xyz": "xyz", "vxyz": "vxyz", "m": "m", "r_acc": "h", "h_soft": "hsoft",
-    "macc": "maccreted", "spin": "spinxyz", "t_form": "tbirth", "id": "id",
-    "mdot": "mdot", "dm_window": "dm_window", "t_window": "t_window",
-}
+# The arrays and their snapshot names come from the one sink declaration, fields.SINK_COLUMNS.
+SCALARS = tuple(c.attr for c in SINK_COLUMNS if c.field.ncomp == 1 and c.field.dtype == "float64")
+VECTORS = tuple(c.attr for c in SINK_COLUMNS if c.field.ncomp == 3)
+
+# SinkSet attribute -> column name in the dict that io.snapshot.write_snapshot takes (Phantom's
+# names, ``xyzmh_ptmass_label`` in src/main/part.F90, plus the starsph extras).
+SNAPSHOT_NAMES = {c.attr: c.field.name for c in SINK_COLUMNS}
 
 
 def _check_nonneg(name: str, a: np.ndarray, fix: str) -> None:
@@ -200,9 +198,9 @@ class SinkSet:
 
         Keys are Phantom's ``xyzmh_ptmass`` names: ``xyz``, ``vxyz`` (3, n), ``m``, ``h``
         (= r_acc), ``hsoft``, ``maccreted``, ``spinxyz`` (3, n), ``tbirth``, ``id`` (int64),
-        plus the starsph bookkeeping columns ``mdot``, ``dm_window``, ``t_window``.
-        The snapshot module writes the extras (and ``hsoft``, ``maccreted``, ``tbirth``) as plain
-        columns without unit attributes.  Arrays are copies.
+        plus the starsph bookkeeping columns ``mdot``, ``dm_window``, ``t_window``
+        (:data:`starsph.fields.SINK_COLUMNS`; the last two are written without unit
+        attributes).  Arrays are copies.
         """
         return {col: getattr(self, attr).copy() for attr, col in SNAPSHOT_NAMES.items()}
 
@@ -215,9 +213,9 @@ class SinkSet:
         """
         if not d:
             return cls(0)
-        missing = [k for k in ("xyz", "vxyz", "m", "h") if k not in d]
+        missing = [k for k in REQUIRED_SINK_KEYS if k not in d]
         if missing:
-            raise ValueError(f"sink dict lacks {missing}; need xyz, vxyz, m, h")
+            raise ValueError(f"sink dict lacks {missing}; need {', '.join(REQUIRED_SINK_KEYS)}")
         xyz = np.asarray(d["xyz"], dtype=np.float64)
         if xyz.ndim == 2 and xyz.shape[0] != 3 and xyz.shape[1] == 3:
             raise ValueError("sink vectors must be (3, n) as in memory (read_sinks), not (n, 3)")
