@@ -123,9 +123,9 @@ def allocate(field: Field, n: int) -> np.ndarray:
 class SinkColumn:
     """One sink array: its :class:`~starsph.sinks.SinkSet` attribute and its snapshot column.
 
-    ``field.name`` is the ``/sinks`` dataset and sink-dict key (Phantom's ``xyzmh_ptmass_label``
-    names, src/main/part.F90, for the first nine); ``field.dims``, ``unit``, ``description`` and
-    ``gadget`` (``/PartType5``) are as for a particle field.  The SinkSet, the snapshot writer and
+    ``field.name`` is the ``/sinks`` dataset and sink-dict key (Phantom's names, as in its
+    ``xyzmh_ptmass_label``, src/main/part.F90, where Phantom has the quantity); ``field.dims``,
+    ``unit``, ``description`` and ``gadget`` (``/PartType5``) are as for a particle field.  The SinkSet, the snapshot writer and
     readers, :mod:`starsph.io.readers` and the sink log all read this table.
     """
     attr: str                        # SinkSet attribute: (n,) or (3, n), field.dtype

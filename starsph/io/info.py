@@ -21,6 +21,8 @@ def _in_best_unit(quantity: u.Quantity, candidates) -> str:
 TIME_UNITS = (u.s, u.yr, u.kyr, u.Myr, u.Gyr)
 LENGTH_UNITS = (u.cm, u.km, u.au, u.pc)
 MASS_UNITS = (u.g, u.M_sun)
+
+
 def describe(path) -> str:
     """The text of ``starsph info SNAPSHOT``: time, counts, units and global diagnostics."""
     snap = load_snapshot(path)
