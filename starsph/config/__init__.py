@@ -6,11 +6,6 @@
 """
 from .quantity import (DENSITY, ENERGY, FREQUENCY, LENGTH, MASS, PRESSURE, SPECIFIC_ENERGY,
                        TEMPERATURE, TIME, VELOCITY, QuantityType, parse_quantity, to_code)
-from .schema import (KERNEL_HFACT, PROBLEM_CLASSES, PROBLEM_DEFAULTS, PROBLEMS,
-                     ConductivityConfig, EosConfig, KelvinHelmholtzProblem, KernelConfig,
-                     NumericsConfig, OutputConfig, RunConfig, SETUPS, SedovProblem, SodProblem,
-                     State,
-                     TimeConfig, UniformBoxProblem, UnitsConfig, ViscosityConfig, default_config)
 from .yamlio import (RESTART_KEYS, ConfigError, apply_override, config_from_text,
                      dump_commented_yaml, load_config, parse_yaml, resolved_yaml,
                      restart_config)
@@ -26,3 +21,21 @@ __all__ = [
     "ConfigError", "load_config", "config_from_text", "apply_override", "dump_commented_yaml",
     "resolved_yaml", "restart_config", "RESTART_KEYS", "parse_yaml",
 ]
+
+# The names of .schema are imported on first use (PEP 562): the problems' and the physics'
+# config modules import .base, and loading .schema (which assembles the run's model from
+# them) only when it is asked for lets any of them be imported first.
+_SCHEMA_NAMES = {"KERNEL_HFACT", "PROBLEM_CLASSES", "PROBLEM_DEFAULTS", "PROBLEMS", "SETUPS",
+                 "RunConfig", "UnitsConfig", "KernelConfig", "EosConfig", "ViscosityConfig",
+                 "ConductivityConfig", "TimeConfig", "NumericsConfig", "OutputConfig", "State",
+                 "SodProblem", "SedovProblem", "KelvinHelmholtzProblem", "UniformBoxProblem",
+                 "default_config"}
+
+
+def __getattr__(name):
+    if name in _SCHEMA_NAMES:
+        from . import schema
+        value = getattr(schema, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -6,451 +6,34 @@ strings with units. Field descriptions become the comments of the commented YAML
 from __future__ import annotations
 
 import copy
-import math
 from typing import Literal, Optional, Union
 
 import astropy.units as u
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
+from ..problems import problem_specs
 from ..units import CodeUnits
-from .quantity import (DENSITY, FREQUENCY, LENGTH, MAGNETIC, MASS, PRESSURE, TEMPERATURE, TIME,
-                       VELOCITY, QuantityType, to_code)
-
-PositiveLength = QuantityType(LENGTH, positive=True)
-PositiveMass = QuantityType(MASS, positive=True)
-PositiveTime = QuantityType(TIME, positive=True)
-PositiveVelocity = QuantityType(VELOCITY, positive=True)
-MagneticStrength = QuantityType(MAGNETIC)
-PositiveTemperature = QuantityType(TEMPERATURE, positive=True)
-PositiveFrequency = QuantityType(FREQUENCY, positive=True)
-Density = QuantityType(DENSITY, positive=True)
+from .base import (GAMMA_DEFAULT, Density, MagneticStrength, PositiveFrequency,  # noqa: F401
+                   PositiveLength, PositiveMass, PositiveTemperature, PositiveTime,
+                   PositiveVelocity, UniformField, _changed_keys, _Model)
+from .quantity import DENSITY, LENGTH, MASS, QuantityType, to_code
 
 KERNEL_HFACT = {"cubic": 1.2, "quintic": 1.0, "wendland_c4": 1.5}
-GAMMA_DEFAULT = 5.0 / 3.0
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_default=True, validate_assignment=True,
-                              allow_inf_nan=False)
-
-
-# ----------------------------------------------------------------------------- magnetic fields
-class UniformField(_Model):
-    """A uniform magnetic field: a direction and either a strength or a plasma beta."""
-
-    direction: tuple[float, float, float] = Field((1.0, 0.0, 0.0), description=(
-        "Direction of the field (normalised here)"))
-    strength: Optional[MagneticStrength] = Field(None, description=(
-        "|B|: gauss as a string ('10 uG') or a number in code units (mu_0 = 1); give this or beta"))
-    beta: Optional[float] = Field(None, gt=0, description=(
-        "Plasma beta = 2 P / |B|^2 (code units) of the field against the gas pressure; give this "
-        "or strength"))
-
-    @model_validator(mode="after")
-    def _one_way(self):
-        if self.strength is not None and self.beta is not None:
-            raise ValueError("the field is given in two ways (strength and beta): keep one")
-        if self.strength is None and self.beta is None:
-            raise ValueError("give the field's strength (e.g. '10 uG') or its plasma beta")
-        if self.strength is not None:
-            value = float(self.strength.value if isinstance(self.strength, u.Quantity)
-                          else self.strength)
-            if value < 0:
-                raise ValueError(f"strength must be >= 0 (got {self.strength}); reverse the "
-                                 "direction instead")
-        if not math.isfinite(sum(self.direction)) or np.linalg.norm(self.direction) == 0:
-            raise ValueError(f"direction {self.direction} must be a finite non-zero vector")
-        return self
-
-    def code_vector(self, units: CodeUnits, pressure: float | None) -> np.ndarray:
-        """B in code units; a beta needs the gas ``pressure`` (code units)."""
-        d = np.asarray(self.direction, dtype=float)
-        d = d / np.linalg.norm(d)
-        if self.beta is not None:
-            if pressure is None:
-                raise ValueError("a field given by its plasma beta needs a gas pressure here: "
-                                 "give its strength instead")
-            return d * math.sqrt(2.0 * pressure / self.beta)
-        return d * to_code(self.strength, units, MAGNETIC)
-
 
 # ----------------------------------------------------------------------------- problems
-class State(_Model):
-    """A uniform hydrodynamic state."""
-
-    rho: float = Field(1.0, gt=0, description="Density")
-    P: float = Field(1.0, gt=0, description="Pressure")
-    v: float = Field(0.0, description="Velocity along x")
-
-
-class _TubeGeometry(_Model):
-    resolution: int = Field(64, gt=3, description="Particles per unit length in the left (dense) state")
-    lattice: Literal["cubic", "close_packed"] = Field("close_packed", description="Particle lattice")
-    x_interface: float = Field(0.0, description="Position of the interface")
-    length: float = Field(2.0, gt=0, description=(
-        "Length of the periodic tube [x_interface - length/2, x_interface + length/2]; a second, "
-        "mirrored interface sits at the wrap, and only the central half is compared with the "
-        "reference solution"))
-    width: int = Field(8, gt=1, description="Lattice cells of the right (coarse) state across y and z")
-
-
-class SodProblem(_TubeGeometry):
-    type: Literal["sod"] = Field("sod", description="Problem type")
-    left: State = Field(default_factory=lambda: State(rho=1.0, P=1.0),
-                        description="Left (x < x_interface) state")
-    right: State = Field(default_factory=lambda: State(rho=0.125, P=0.1),
-                         description="Right (x > x_interface) state")
-
-
-class MHDState(_Model):
-    """A uniform magnetohydrodynamic state (code units, magnetic pressure B^2/2)."""
-
-    rho: float = Field(1.0, gt=0, description="Density")
-    P: float = Field(1.0, gt=0, description="Pressure")
-    v: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="Velocity (vx, vy, vz)")
-    B_yz: tuple[float, float] = Field((0.0, 0.0), description="Transverse field (By, Bz)")
-
-
-_SQRT4PI = math.sqrt(4.0 * math.pi)
-
-
-class BrioWuProblem(_TubeGeometry):
-    """Brio & Wu (1988, JCP 75, 400) shock tube, gamma = 2, t = 0.1."""
-
-    type: Literal["brio_wu"] = Field("brio_wu", description="Problem type")
-    left: MHDState = Field(default_factory=lambda: MHDState(rho=1.0, P=1.0, B_yz=(1.0, 0.0)),
-                           description="Left state")
-    right: MHDState = Field(default_factory=lambda: MHDState(rho=0.125, P=0.1, B_yz=(-1.0, 0.0)),
-                            description="Right state")
-    Bx: float = Field(0.75, description="Uniform normal field Bx")
-
-
-class RyuJones2aProblem(_TubeGeometry):
-    """Ryu & Jones (1995, ApJ 442, 228) test 2a, gamma = 5/3, t = 0.2 (B here is theirs / sqrt(4 pi))."""
-
-    type: Literal["ryu_jones_2a"] = Field("ryu_jones_2a", description="Problem type")
-    length: float = Field(4.0, gt=0, description=(
-        "Length of the periodic tube; the mirrored interface at the wrap is a strong rarefaction "
-        "(v_x = 1.2 against 0), so the tube is longer than for Brio-Wu"))
-    left: MHDState = Field(default_factory=lambda: MHDState(
-        rho=1.08, P=0.95, v=(1.2, 0.01, 0.5), B_yz=(3.6 / _SQRT4PI, 2.0 / _SQRT4PI)),
-        description="Left state")
-    right: MHDState = Field(default_factory=lambda: MHDState(
-        rho=1.0, P=1.0, B_yz=(4.0 / _SQRT4PI, 2.0 / _SQRT4PI)), description="Right state")
-    Bx: float = Field(2.0 / _SQRT4PI, description="Uniform normal field Bx")
-
-
-class MHDMach25Problem(_TubeGeometry):
-    """Two colliding flows making two Mach-25 fast shocks (Dai & Woodward 1994; Balsara 1998;
-    Price & Monaghan 2004): rho = 1, P = 1, v_x = +-36.87, B = (4, 4, 1)/sqrt(4 pi), gamma = 5/3,
-    t = 0.03 (the shocks are at x = +-0.371).  The mirrored interface at the wrap is a
-    near-vacuum whose signals travel inward at ~39, so the tube is 5 long."""
-
-    type: Literal["mhd_mach25"] = Field("mhd_mach25", description="Problem type")
-    length: float = Field(5.0, gt=0, description=(
-        "Length of the periodic tube (>= 4.7 keeps the wrap's rarefaction out of the central "
-        "half by t = 0.03)"))
-    left: MHDState = Field(default_factory=lambda: MHDState(
-        rho=1.0, P=1.0, v=(36.87, -0.155, -0.0386), B_yz=(4.0 / _SQRT4PI, 1.0 / _SQRT4PI)),
-        description="Left state")
-    right: MHDState = Field(default_factory=lambda: MHDState(
-        rho=1.0, P=1.0, v=(-36.87, 0.0, 0.0), B_yz=(4.0 / _SQRT4PI, 1.0 / _SQRT4PI)),
-        description="Right state")
-    Bx: float = Field(4.0 / _SQRT4PI, description="Uniform normal field Bx")
-
-
-class AlfvenWaveProblem(_Model):
-    """Circularly polarised Alfven wave (Toth 2000, JCP 161, 605, section 6.1), 3D slab version.
-
-    rho = 1, P = 0.1, B_par = 1, B_perp = v_perp = amplitude (sin, cos) of 2 pi x_par / lambda,
-    a travelling wave at v_A = 1 along the direction ``angle`` from x in the x-y plane.
-    """
-
-    type: Literal["alfven_wave"] = Field("alfven_wave", description="Problem type")
-    resolution: int = Field(32, gt=3, description="Particles per wavelength along x")
-    angle: Literal[0.0, 30.0] = Field(30.0, description=(
-        "Angle (degrees) of the wave vector from x in the x-y plane: 30 is Toth's oblique wave "
-        "in a (1/cos 30) x (1/sin 30) periodic box; 0 runs it along x"))
-    layers: int = Field(6, ge=4, description="Lattice layers in z of the thin periodic slab")
-    amplitude: float = Field(0.1, gt=0, description="B_perp / B_par")
-    P: float = Field(0.1, gt=0, description="Gas pressure")
-
-
-class OrszagTangProblem(_Model):
-    """Orszag & Tang (1979) vortex, in the form of Price & Monaghan (2005) and Phantom's 3D slab.
-
-    rho = 25/(36 pi), P = 5/(12 pi), v = (-sin 2 pi y, sin 2 pi x), B = B0 (-sin 2 pi y, sin 4 pi x)
-    with B0 = 1/sqrt(4 pi), gamma = 5/3, in the periodic unit square (code units, B^2/2).
-    """
-
-    type: Literal["orszag_tang"] = Field("orszag_tang", description="Problem type")
-    resolution: int = Field(64, gt=7, description="Particles across the unit box in x")
-    layers: int = Field(6, ge=4, description="Lattice layers in z of the thin periodic slab")
-
-
-class CurrentLoopProblem(_Model):
-    """Advection of a weak field loop (Gardiner & Stone 2005, JCP 205, 509, section 5.1).
-
-    A_z = A0 (R - r) for r < R: |B| = A0 inside the loop, zero outside; rho = 1, P = 1,
-    v = (2, 1) in the periodic box [-1, 1] x [-1/2, 1/2]: one crossing per unit time.
-    """
-
-    type: Literal["current_loop"] = Field("current_loop", description="Problem type")
-    resolution: int = Field(64, gt=7, description="Particles per unit length in x")
-    layers: int = Field(6, ge=4, description="Lattice layers in z of the thin periodic slab")
-    A0: float = Field(1e-3, gt=0, description="Loop field strength")
-    R: float = Field(0.3, gt=0, lt=0.5, description="Loop radius")
-    vz: float = Field(0.0, description="Velocity along z (Gardiner & Stone's 3D variant uses 1)")
-
-
-class DivBBlobProblem(_Model):
-    """Divergence-cleaning test of Dedner et al. (2002) as used by Tricco & Price (2012, section 6.1).
-
-    B_x = (4096 r^8 - 128 r^4 + 1)/sqrt(4 pi) for r = |x - x_c| < 1/sqrt(8), B_z = 1/sqrt(4 pi),
-    rho = 1, P = 6, v = (1, 1, 0), gamma = 5/3, periodic box [-1/2, 3/2]^2 (x thin slab in z), so
-    the initial field has a div B blob that cleaning must remove.
-    """
-
-    type: Literal["divb_blob"] = Field("divb_blob", description="Problem type")
-    resolution: int = Field(50, gt=7, description="Particles across the box in x")
-    geometry: Literal["slab", "cube"] = Field("slab", description=(
-        "slab: the 2D test in a thin periodic slab (r in x, y); cube: the 3D test (r in x, y, z)"))
-    layers: int = Field(6, ge=4, description="Lattice layers in z of the slab")
-
-
-class EvrardProblem(_Model):
-    """Evrard (1988, MNRAS 235, 911) adiabatic collapse: rho = M/(2 pi R^2 r), u = 0.05 GM/R,
-    at rest, gamma = 5/3, G = M = R = 1, open boundaries (needs gravity.enabled)."""
-
-    type: Literal["evrard"] = Field("evrard", description="Problem type")
-    n: int = Field(20000, ge=100, description="Number of particles")
-    placement: Literal["lattice", "random"] = Field("lattice", description=(
-        "A close-packed lattice sphere stretched radially (r -> r^(3/2)) to rho ~ 1/r, or "
-        "random positions with the same radial mass profile"))
-    u0: float = Field(0.05, gt=0, description="Initial specific internal energy (GM/R)")
-    seed: int = Field(1, ge=0, description="Random seed (random placement)")
-
-
-class TurbulenceConfig(_Model):
-    """A Gaussian random velocity field with P(k) ~ k^power_index (Bate, Bonnell & Bromm 2003)."""
-
-    virial_ratio: Optional[float] = Field(2.0, ge=0, description=(
-        "alpha_vir = 2 E_kin / |E_grav| (2 = E_kin = |E_grav|, Price & Bate 2008); give this "
-        "or rms_mach"))
-    rms_mach: Optional[float] = Field(None, ge=0, description=(
-        "rms Mach number against the isothermal sound speed; give this or virial_ratio"))
-    power_index: float = Field(-4.0, description="Power spectrum index of |v_k|^2")
-    solenoidal_fraction: float = Field(1.0, ge=0, le=1, description=(
-        "1 = purely solenoidal, 0 = purely compressive (Federrath et al. 2010 projection)"))
-    seed: int = Field(42, ge=0, description="Random seed")
-    ngrid: int = Field(64, ge=8, description="Grid cells per side of the velocity cube")
-
-    @model_validator(mode="after")
-    def _one_way(self):
-        if (self.virial_ratio is None) == (self.rms_mach is None):
-            raise ValueError("give exactly one of turbulence.virial_ratio and "
-                             "turbulence.rms_mach (set the other to null)")
-        return self
-
-
-class RotationConfig(_Model):
-    """Solid-body rotation of the cloud about z, by angular velocity or by
-    beta = E_rot/|E_grav| = Omega^2 R^3/(3 G M) (Bate & Burkert 1997: 0.16)."""
-
-    angular_velocity: Optional[PositiveFrequency] = Field(None, description=(
-        "Omega, e.g. '7.2e-13 rad/s' (Bate & Burkert 1997); give this or beta"))
-    beta: Optional[float] = Field(None, gt=0, description=(
-        "E_rot/|E_grav| of the uniform sphere; give this or angular_velocity"))
-
-    @model_validator(mode="after")
-    def _one_way(self):
-        if (self.angular_velocity is None) == (self.beta is None):
-            raise ValueError("give exactly one of rotation.angular_velocity and rotation.beta")
-        return self
-
-
-class PerturbationConfig(_Model):
-    """An azimuthal density perturbation rho = rho_0 [1 + A cos(m phi)] (Boss & Bodenheimer
-    1979; Bate & Burkert 1997: m = 2, A = 0.1), made by moving particles in azimuth."""
-
-    m: int = Field(2, ge=1, description="Azimuthal mode number")
-    amplitude: float = Field(0.1, gt=0, lt=1, description="A, the relative amplitude")
-
-
-class MediumConfig(_Model):
-    """A low-density medium around the cloud in a periodic cube (Price & Bate 2007, 2008;
-    Phantom's ``setup_sphereinbox``): it holds the field lines that leave the cloud, so a
-    magnetised cloud has no free surface.  Gas pressure is in equilibrium with the cloud
-    (a warm branch of the barotropic EOS, or a higher u for the adiabatic EOS); gravity is
-    isolated (no periodic images), the box wraps the gas."""
-
-    density_contrast: float = Field(30.0, gt=1, description=(
-        "Cloud density over medium density (30 in Price & Bate 2007)"))
-    box_side: float = Field(4.0, gt=2, description=(
-        "Side of the periodic cube in cloud radii (Phantom's lbox; > 2 contains the cloud)"))
-
-
-class CloudProblem(_Model):
-    """A uniform, turbulent, optionally magnetised sphere (Price & Bate 2008; Bate et al. 2003).
-
-    The defaults are a small, fast version of the Price & Bate (2008) cloud (50 Msun in
-    R = 0.1875 pc); give mass, radius and n to run theirs.
-    """
-
-    type: Literal["cloud"] = Field("cloud", description="Problem type")
-    mass: PositiveMass = Field("5 Msun", description="Cloud mass")
-    radius: PositiveLength = Field("0.05 pc", description="Cloud radius")
-    n: int = Field(8000, ge=100, description="Particles in the cloud")
-    placement: Literal["random", "lattice"] = Field("lattice", description=(
-        "Particle placement: a close-packed lattice cut to the sphere, or random"))
-    seed: int = Field(1, ge=0, description="Seed of the random placement")
-    turbulence: Optional[TurbulenceConfig] = Field(default_factory=TurbulenceConfig,
-                                                   description="Turbulent velocities; null = at rest")
-    mass_to_flux: Optional[float] = Field(None, description=(
-        "Mass-to-flux ratio in units of the critical value (Mouschovias & Spitzer 1976); "
-        "null = no field (mu = infinity); needs mhd.enabled"))
-    field_direction: tuple[float, float, float] = Field((0.0, 0.0, 1.0), description=(
-        "Direction of the uniform initial field"))
-    rotation: Optional[RotationConfig] = Field(None, description=(
-        "Solid-body rotation about z; null = none"))
-    perturbation: Optional[PerturbationConfig] = Field(None, description=(
-        "Azimuthal density perturbation (the Boss & Bodenheimer test); null = none"))
-    medium: Optional[MediumConfig] = Field(None, description=(
-        "Low-density medium in a periodic cube around the cloud (needed with a magnetic "
-        "field, which otherwise ends at a free surface); null = vacuum"))
-
-    @model_validator(mode="after")
-    def _check(self):
-        if self.mass_to_flux is not None and not (math.isfinite(self.mass_to_flux)
-                                                  and self.mass_to_flux > 0):
-            raise ValueError(f"problem.mass_to_flux must be a positive finite number (null for "
-                             f"no field), got {self.mass_to_flux}")
-        return self
-
-    def density(self, units: CodeUnits) -> float:
-        """Mean density of the sphere in code units."""
-        m = to_code(self.mass, units, MASS)
-        r = to_code(self.radius, units, LENGTH)
-        return m / (4.0 / 3.0 * math.pi * r**3)
-
-
-class SedovProblem(_Model):
-    type: Literal["sedov"] = Field("sedov", description="Problem type")
-    resolution: int = Field(32, gt=3, description="Particles per side of the periodic box")
-    lattice: Literal["cubic", "close_packed"] = Field("cubic", description="Particle lattice")
-    rho0: float = Field(1.0, gt=0, description="Ambient density")
-    E_blast: float = Field(1.0, gt=0, description="Blast energy, deposited as thermal energy")
-    P0: float = Field(1e-5, gt=0, description="Ambient pressure")
-    r_blast_cells: float = Field(2.0, gt=0, description=(
-        "Radius of the kernel-weighted energy deposition, in units of the lattice spacing"))
-    box_size: float = Field(1.0, gt=0, description="Side of the periodic cube, centred on the origin")
-
-    @model_validator(mode="after")
-    def _blast_fits(self):
-        if self.r_blast_cells >= self.resolution / 2:
-            raise ValueError(f"problem.r_blast_cells ({self.r_blast_cells}) must be smaller than "
-                             f"half the box, resolution/2 = {self.resolution / 2}")
-        return self
-
-
-class KelvinHelmholtzProblem(_Model):
-    type: Literal["kelvin_helmholtz"] = Field("kelvin_helmholtz", description="Problem type")
-    resolution: int = Field(64, gt=7, description="Particles across the unit box in x")
-    layers: int = Field(8, ge=1, description="Lattice layers in z of the thin periodic slab (the kernel support must stay below half the slab: >= 6 for the cubic kernel)")
-    rho1: float = Field(1.0, gt=0, description="Density of the outer layers (|y - 1/2| > 1/4)")
-    rho2: float = Field(2.0, gt=0, description="Density of the central stripe")
-    U1: float = Field(0.5, description="x velocity of the outer layers")
-    U2: float = Field(-0.5, description="x velocity of the central stripe")
-    L: float = Field(0.025, gt=0, description="Smoothing length of the shear layers (McNally et al. 2012)")
-    P: float = Field(2.5, gt=0, description="Uniform pressure")
-    amplitude: float = Field(0.01, ge=0, description="Seed perturbation amplitude A of v_y = A sin(4 pi x)")
-
-
-class UniformBoxProblem(_Model):
-    type: Literal["uniform_box"] = Field("uniform_box", description="Problem type")
-    resolution: int = Field(32, gt=3, description="Particles per side")
-    lattice: Literal["cubic", "close_packed"] = Field("close_packed", description="Particle lattice")
-    rho: float = Field(1.0, gt=0, description="Density")
-    box_size: float = Field(1.0, gt=0, description="Side of the periodic cube")
-    v_rms: float = Field(0.0, ge=0, description="Random (Gaussian, seeded) velocity dispersion")
-    seed: int = Field(42, ge=0, description="Random seed for the velocities")
-    u: float = Field(1.0, gt=0, description="Specific internal energy")
-    field: Optional[UniformField] = Field(None, description=(
-        "Uniform initial magnetic field (needs mhd.enabled); null = none"))
-
-
-EnergyDensity = QuantityType(PRESSURE, positive=True)
-
-
-class RadEquilibrationProblem(_Model):
-    """Gas-radiation thermal equilibration (Turner & Stone 2001, ApJS 135, 95, section 4.1):
-    a static, uniform periodic box of gas (rho = 1e-7 g/cm3, kappa = 0.4 cm2/g so that
-    kappa rho = 4e-8 /cm, mu = 0.6, gamma = 5/3) with E = 1e12 erg/cm3 and a gas energy
-    density of 1e10 erg/cm3 (cooling) or 1e2 erg/cm3 (heating, the set-up
-    rad_equilibration_heating); E stays uniform, so the gas follows
-    de/dt = c kappa_P rho (E - a T^4).  Needs radiation.enabled."""
-
-    type: Literal["rad_equilibration"] = Field("rad_equilibration", description="Problem type")
-    resolution: int = Field(8, ge=6, description=(
-        "Particles per side of the cubic lattice (>= 6: the kernel support must stay below "
-        "half the periodic box)"))
-    box_size: PositiveLength = Field("1e16 cm", description=(
-        "Side of the periodic cube (E is uniform, so it does not enter the exchange; a large "
-        "box keeps the sound-crossing Courant step from limiting the run)"))
-    rho: Density = Field("1e-7 g/cm3", description="Gas density")
-    e_gas: EnergyDensity = Field("1e10 erg/cm3", description=(
-        "Initial gas energy density rho u (1e10 erg/cm3 cools, 1e2 erg/cm3 heats)"))
-    E_rad: EnergyDensity = Field("1e12 erg/cm3", description=(
-        "Initial radiation energy density E (sets xi = E/rho; radiation.initial.temperature "
-        "must stay null)"))
-
-
-class RadDiffusionProblem(_Model):
-    """Diffusion of a Gaussian pulse of radiation energy in a static, optically thick, uniform
-    periodic box: E = E0 [1 + A exp(-r^2 / 2 sigma0^2)] with E0 = a T0^4 spreads as
-    E0 [1 + A (sigma0/sigma)^3 exp(-r^2 / 2 sigma^2)], sigma^2 = sigma0^2 + 2 D t,
-    D = c / (3 kappa rho) (lambda = 1/3), summed over the periodic images.  The gas starts at
-    the local radiation temperature and holds a small fraction of the energy (rho c_v T /
-    a T^4 ~ 3e-6 at the defaults), and its sound crossing of the pulse takes ~100 times the run
-    (t_end doubles the variance at the defaults), so the radiation diffuses alone.  Needs
-    radiation.enabled with a constant opacity."""
-
-    type: Literal["rad_diffusion"] = Field("rad_diffusion", description="Problem type")
-    resolution: int = Field(16, ge=8, description="Particles per side of the cubic lattice")
-    box_size: PositiveLength = Field("2.5e19 cm", description="Side of the periodic cube")
-    rho: Density = Field("1e-16 g/cm3", description=(
-        "Gas density (kappa rho sigma0 = 100 at the defaults: optically thick)"))
-    temperature: PositiveTemperature = Field("1e4 K", description=(
-        "Background radiation temperature T0, E0 = a T0^4 (the gas starts at the local "
-        "radiation temperature)"))
-    amplitude: float = Field(1.0, gt=0, description="A, the pulse's peak over E0")
-    sigma0: float = Field(0.1, gt=0, lt=0.25, description=(
-        "Initial width of the pulse in units of the box side"))
-
-
-PROBLEM_CLASSES = {"sod": SodProblem, "brio_wu": BrioWuProblem,
-                   "ryu_jones_2a": RyuJones2aProblem, "mhd_mach25": MHDMach25Problem,
-                   "alfven_wave": AlfvenWaveProblem,
-                   "orszag_tang": OrszagTangProblem, "current_loop": CurrentLoopProblem,
-                   "divb_blob": DivBBlobProblem, "evrard": EvrardProblem, "cloud": CloudProblem,
-                   "sedov": SedovProblem,
-                   "kelvin_helmholtz": KelvinHelmholtzProblem, "uniform_box": UniformBoxProblem,
-                   "rad_equilibration": RadEquilibrationProblem,
-                   "rad_diffusion": RadDiffusionProblem}
-PERIODIC_PROBLEMS = ("sod", "brio_wu", "ryu_jones_2a", "mhd_mach25", "alfven_wave", "orszag_tang",
-                     "current_loop", "divb_blob", "sedov", "kelvin_helmholtz", "uniform_box",
-                     "rad_equilibration", "rad_diffusion")
-RADIATION_PROBLEMS = ("rad_equilibration", "rad_diffusion")
-GRAVITY_PROBLEMS = ("evrard", "cloud")
-MHD_PROBLEMS = ("brio_wu", "ryu_jones_2a", "mhd_mach25", "alfven_wave", "orszag_tang", "current_loop",
-                "divb_blob")
+# Each problem declares its model, defaults, needs, checks and set-ups beside its set-up
+# (starsph/problems/<module>_config.py, listed in starsph.problems.CONFIG_MODULES).
+PROBLEM_SPECS = problem_specs()
+PROBLEM_CLASSES = {name: spec.model for name, spec in PROBLEM_SPECS.items()}
+PERIODIC_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.periodic)
+RADIATION_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.radiation)
+GRAVITY_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.gravity)
+MHD_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.mhd)
 PROBLEMS = tuple(PROBLEM_CLASSES)
-Problem = Union[SodProblem, BrioWuProblem, RyuJones2aProblem, MHDMach25Problem, AlfvenWaveProblem,
-                OrszagTangProblem, CurrentLoopProblem, DivBBlobProblem, EvrardProblem,
-                CloudProblem, SedovProblem,
-                KelvinHelmholtzProblem, UniformBoxProblem, RadEquilibrationProblem,
-                RadDiffusionProblem]
+Problem = Union[tuple(PROBLEM_CLASSES.values())]
+globals().update({model.__name__: model for model in PROBLEM_CLASSES.values()})
+from ..problems.shock_tube_config import State  # noqa: E402,F401  (exported by starsph.config)
 
 
 # ----------------------------------------------------------------------------- sections
@@ -662,18 +245,6 @@ class MHDConfig(_Model):
         return self
 
 
-def _changed_keys(values: dict, default: dict, prefix: str) -> list[str]:
-    """Dotted keys whose value differs from ``default`` (nested dicts compared key by key)."""
-    out = []
-    for key, value in values.items():
-        ref = default.get(key)
-        if isinstance(value, dict) and isinstance(ref, dict):
-            out += _changed_keys(value, ref, f"{prefix}.{key}")
-        elif value != ref:
-            out.append(f"{prefix}.{key}")
-    return out
-
-
 class GravityConfig(_Model):
     enabled: bool = Field(False, description=(
         "Self-gravity: tree walk with kernel-softened forces and the grad-softening term "
@@ -760,39 +331,6 @@ class RunConfig(_Model):
     radiation: RadiationConfig = Field(default_factory=RadiationConfig,
                                        description="Radiation: flux-limited diffusion")
 
-    def _check_cloud(self):
-        prob, units = self.problem, self.units.code_units()
-        if prob.mass_to_flux is not None and not self.mhd.enabled:
-            raise ValueError("problem.mass_to_flux is set but mhd.enabled is false: set "
-                             "mhd.enabled: true, or problem.mass_to_flux: null for no field")
-        if prob.medium is not None:
-            self._medium_in_equilibrium()
-        if not self.sinks.enabled:
-            return
-        from .quantity import DENSITY as _D
-        rho0 = prob.density(units)
-        rho_crit = to_code(self.sinks.rho_crit, units, _D)
-        if rho_crit <= rho0:
-            raise ValueError(f"sinks.rho_crit ({self.sinks.rho_crit}) is below the cloud's mean "
-                             f"density ({rho0 * units.udens:.3g} g/cm3): raise it")
-        m = to_code(prob.mass, units, MASS) / prob.n
-        h_crit = self.kernel.resolved_hfact * (m / rho_crit) ** (1.0 / 3.0)
-        r_acc = to_code(self.sinks.r_acc, units, LENGTH)
-        if 2.0 * h_crit >= r_acc:
-            raise ValueError(
-                f"sinks.r_acc ({self.sinks.r_acc}) is below the resolution: at rho_crit the "
-                f"smoothing length gives 2h = {2 * h_crit * units.udist / 1.495978707e13:.3g} au, "
-                "so no sink could form (2h < r_acc); raise sinks.r_acc or sinks.rho_crit, or "
-                "use more particles")
-
-    def _medium_in_equilibrium(self):
-        """The cloud's medium needs a warm EOS branch (barotropic) or a hotter u (adiabatic,
-        set by the problem); isothermal gas cannot be in pressure equilibrium at a density
-        contrast."""
-        if self.eos.type == "isothermal":
-            raise ValueError("problem.medium needs eos.type barotropic or adiabatic: an "
-                             "isothermal medium cannot be in pressure equilibrium with the cloud")
-
     def _warm_branch(self):
         """(T, rho_w) of the warm branch that puts a cloud's medium in pressure equilibrium:
         the medium (rho_cloud/C) at T = T_cloud x C (Price & Bate 2007), warm up to
@@ -833,8 +371,9 @@ class RunConfig(_Model):
         if self.problem.type in GRAVITY_PROBLEMS and not self.gravity.enabled:
             raise ValueError(f"problem {self.problem.type!r} is self-gravitating: set "
                              "gravity.enabled: true")
-        if self.problem.type == "cloud":
-            self._check_cloud()
+        check = PROBLEM_SPECS[self.problem.type].check
+        if check is not None:
+            check(self)
         if self.sinks.enabled and not self.gravity.enabled:
             raise ValueError("sinks.enabled needs gravity.enabled: true (sinks are gravitating "
                              "point masses)")
@@ -861,73 +400,12 @@ class RunConfig(_Model):
         return self
 
 
-# Non-problem overrides of a good default run, per problem.
-PROBLEM_DEFAULTS = {
-    "sod": {"eos": {"gamma": 1.4}, "time": {"t_end": 0.2, "dt_output": 0.05}},
-    "brio_wu": {"eos": {"gamma": 2.0}, "time": {"t_end": 0.1, "dt_output": 0.05},
-                "mhd": {"enabled": True}},
-    "ryu_jones_2a": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 0.2, "dt_output": 0.1},
-                     "mhd": {"enabled": True}},
-    "mhd_mach25": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 0.03, "dt_output": 0.01},
-                   "mhd": {"enabled": True}},
-    "alfven_wave": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 5.0, "dt_output": 0.5},
-                    "mhd": {"enabled": True}},
-    "orszag_tang": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 1.0, "dt_output": 0.1},
-                    "mhd": {"enabled": True}},
-    "current_loop": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 2.0, "dt_output": 0.1},
-                     "mhd": {"enabled": True}},
-    "divb_blob": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 0.5, "dt_output": 0.05},
-                  "mhd": {"enabled": True}},
-    # alpha starts at the switch's floor (as Phantom's does): at alpha = 1 the switch's decay,
-    # h/(0.1 c_s), outlasts the cold collapse and costs 6 % of its kinetic peak (docs/evrard.md)
-    "evrard": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 3.0, "dt_output": 0.1},
-               "gravity": {"enabled": True}, "conductivity": {"signal": "velocity"},
-               "viscosity": {"alpha": 0.0}},
-    "cloud": {"units": {"length": "1 pc", "mass": "1 Msun"},
-              "eos": {"type": "barotropic", "preset": "phantom_ieos8"},
-              "gravity": {"enabled": True}, "conductivity": {"signal": "velocity"},
-              "sinks": {"enabled": True, "rho_crit": "1e-13 g/cm3", "r_acc": "60 au"},
-              "mhd": {"enabled": True},
-              "problem": {"turbulence": {"virial_ratio": 1.0}, "mass_to_flux": 5.0,
-                          "medium": {}},
-              "time": {"t_end": "0.12 Myr", "dt_output": "0.01 Myr", "dt_max": "0.001 Myr",
-                       "individual": True}},
-    "sedov": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 0.1, "dt_output": 0.02}},
-    "kelvin_helmholtz": {"eos": {"gamma": GAMMA_DEFAULT}, "time": {"t_end": 1.5, "dt_output": 0.1}},
-    "uniform_box": {"eos": {"type": "isothermal", "cs": 1.0}, "time": {"t_end": 0.1}},
-    "rad_equilibration": {"eos": {"gamma": GAMMA_DEFAULT},
-                          "radiation": {"enabled": True, "mu": 0.6,
-                                        "opacity": {"type": "constant", "kappa": "0.4 cm2/g"}},
-                          "time": {"t_end": "1e-6 s", "dt_output": "1e-7 s",
-                                   "dt_min_fraction": 1e-13},
-                          "output": {"time_unit": "s"}},
-    # t_end doubles the pulse's variance: sigma0^2 / (2 D), D = c / (3 kappa rho); 32 steps
-    "rad_diffusion": {"eos": {"gamma": GAMMA_DEFAULT},
-                      "radiation": {"enabled": True, "mu": 0.6,
-                                    "opacity": {"type": "constant", "kappa": "0.4 cm2/g"}},
-                      "time": {"t_end": "1.25087e10 s", "dt_output": "3.127175e9 s",
-                               "dt_max": "3.90896875e8 s"},
-                      "output": {"time_unit": "yr"}},
-}
-
-
-# Named set-ups: a problem's default run with some values replaced (as Phantom's setups).
-SETUPS = {
-    # Boss & Bodenheimer (1979): 1 Msun, R = 3.2e16 cm, 10 K, Omega = 1.6e-12 rad/s
-    # (beta = 0.21, alpha = 0.26), rho = rho_0 [1 + 0.5 cos 2 phi]; collapses into a bar whose
-    # ends fragment into a binary near 1.27 t_ff = 0.022 Myr (cf. Bate & Burkert 1997).
-    "boss_bodenheimer": ("cloud", {
-        "problem": {"mass": "1 Msun", "radius": "3.2e16 cm", "n": 5000, "turbulence": None,
-                    "mass_to_flux": None, "medium": None,
-                    "rotation": {"angular_velocity": "1.6e-12 rad/s"},
-                    "perturbation": {"m": 2, "amplitude": 0.5}},
-        "mhd": {"enabled": False},
-        "sinks": {"r_acc": "30 au"},
-        "time": {"t_end": "0.025 Myr", "dt_output": "0.0025 Myr", "dt_max": "0.00025 Myr",
-                 "individual": True}}),
-    # Turner & Stone (2001) section 4.1, the gas heated by the radiation (1e2 erg/cm3)
-    "rad_equilibration_heating": ("rad_equilibration", {"problem": {"e_gas": "1e2 erg/cm3"}}),
-}
+# Non-problem overrides of a good default run, per problem, and the named set-ups: a
+# problem's default run with some values replaced (as Phantom's setups); both are declared by
+# the problems (ProblemSpec.defaults, ProblemSpec.setups).
+PROBLEM_DEFAULTS = {name: spec.defaults for name, spec in PROBLEM_SPECS.items()}
+SETUPS = {setup: (name, changes) for name, spec in PROBLEM_SPECS.items()
+          for setup, changes in spec.setups.items()}
 
 
 def _merged(base: dict, changes: dict) -> dict:

@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from ..config.quantity import DENSITY, LENGTH, TEMPERATURE, QuantityType, to_code
-from ..config.schema import Density, PositiveLength, PositiveTemperature, _changed_keys, _Model
+from ..config.base import Density, PositiveLength, PositiveTemperature, _changed_keys, _Model
 from .gas import IdealGas, radiation_constants
 from .opacity import BellLinOpacity, PowerLawOpacity, TableOpacity
 from .solver import KSP_TYPES, PC_TYPES, KrylovSettings
