@@ -21,6 +21,7 @@ from .integrate import Simulation, SimulationError
 from .io.evfile import EvFile
 from .io.snapshot import find_snapshots, latest_valid_snapshot, read_snapshot, snapshot_path, write_snapshot
 from .physics import Physics
+from .physics_registry import enabled
 from .problems import problem_module
 from .units import Clock
 
@@ -30,15 +31,13 @@ EV_COLUMNS = ["time", "ekin", "etherm", "emag", "epsi", "epot", "etot", "totmom"
               "rhomax", "rhoave", "dt", "rmsmach", "vrms", "xcom", "ycom", "zcom", "alphamax",
               "px", "py", "pz", "Lx", "Ly", "Lz", "hdivbbmax", "hdivbbave", "nsink", "msink",
               "eaccreted", "edissip", "ebudget"]
-# Only with radiation (so the .ev files of other runs, and their restarts, keep their columns):
-# the radiation energy sum m xi (in etot) and the last implicit update's Picard iterations,
-# total Krylov iterations and last Krylov residual.
-RADIATION_EV_COLUMNS = ["erad", "eboundary", "radpicard", "radkrylov", "radresid"]
 
 
 def ev_columns(phys) -> list[str]:
-    """The .ev columns of a run with physics ``phys``."""
-    return EV_COLUMNS + (RADIATION_EV_COLUMNS if phys.radiation is not None else [])
+    """The .ev columns of a run with physics ``phys``: :data:`EV_COLUMNS`, then those of the
+    declared physics it has (:mod:`starsph.physics_registry`; so the .ev files of other runs,
+    and their restarts, keep their columns)."""
+    return EV_COLUMNS + [c for decl in enabled(phys) for c in decl.ev_columns]
 
 
 @dataclass

@@ -34,7 +34,9 @@ class Field:
         return self.disk_dtype or self.dtype
 
 
-PARTICLE_FIELDS: tuple[Field, ...] = (
+#: The fields of every run and of the physics written out here; the self-declaring physics
+#: (:mod:`starsph.physics_registry`) add theirs after these.
+CORE_FIELDS: tuple[Field, ...] = (
     Field("iorig", 1, "int64", (0, 0, 0), "unique particle identifier", True, "ParticleIDs"),
     Field("itype", 1, "int8", (0, 0, 0), "particle type (1 = gas, Phantom convention)", True),
     Field("xyz", 3, "float64", (1, 0, 0), "position", True, "Coordinates", "cm"),
@@ -84,29 +86,43 @@ PARTICLE_FIELDS: tuple[Field, ...] = (
           "G cm-1", "float32", feature="mhd"),
     Field("curlBxyz", 3, "float64", ("B", -1, 0, 0), "curl B", False, None, "G cm-1", "float32",
           feature="mhd"),
-    # -- radiation (starsph.radiation; Whitehouse & Bate 2004): xi = E/rho is evolved, the rest
-    # is derived from (rho, u, xi) after each radiation update, for the snapshot
-    Field("xi", 1, "float64", (2, 0, -2), "radiation energy per unit mass xi = E/rho", True,
-          None, "erg g-1", feature="radiation"),
-    Field("radiation_temperature", 1, "float64", TEMPERATURE_DIMS,
-          "radiation temperature (E/a)^(1/4)", False, None, "K", "float32", feature="radiation"),
-    Field("kappa", 1, "float64", (2, -1, 0), "Rosseland mean opacity per unit mass", False,
-          None, "cm2 g-1", "float32", feature="radiation"),
-    Field("lambda", 1, "float64", (0, 0, 0), "flux limiter lambda(R) (Levermore & Pomraning "
-          "1981; 1/3 optically thick)", False, None, "", "float32", feature="radiation"),
 )
 
-FEATURES = ("mhd", "gravity", "temperature", "individual", "radiation")
+CORE_FEATURES = ("mhd", "gravity", "temperature", "individual")
 
-FIELD_BY_NAME = {f.name: f for f in PARTICLE_FIELDS}
+
+def _assemble() -> None:
+    """PARTICLE_FIELDS, FEATURES and FIELD_BY_NAME: the core fields and features, then each
+    declared physics' fields and its name as a feature (built on first use, PEP 562, since
+    the declarations import :class:`Field` from here)."""
+    from .physics_registry import declarations
+    fields, features = list(CORE_FIELDS), list(CORE_FEATURES)
+    for decl in declarations():
+        fields += decl.fields
+        features.append(decl.name)
+    globals().update(PARTICLE_FIELDS=tuple(fields), FEATURES=tuple(features),
+                     FIELD_BY_NAME={f.name: f for f in fields})
+
+
+def _get(name: str):
+    if name not in globals():
+        _assemble()
+    return globals()[name]
+
+
+def __getattr__(name):
+    if name in ("PARTICLE_FIELDS", "FEATURES", "FIELD_BY_NAME"):
+        return _get(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def fields_for(features=()) -> tuple[Field, ...]:
     """The registry fields a run with these ``features`` (e.g. ``{"mhd"}``) carries."""
-    unknown = set(features) - set(FEATURES)
+    known, registry = _get("FEATURES"), _get("PARTICLE_FIELDS")
+    unknown = set(features) - set(known)
     if unknown:
-        raise ValueError(f"unknown particle feature(s) {sorted(unknown)}; known: {FEATURES}")
-    return tuple(f for f in PARTICLE_FIELDS if not f.feature or f.feature in features)
+        raise ValueError(f"unknown particle feature(s) {sorted(unknown)}; known: {known}")
+    return tuple(f for f in registry if not f.feature or f.feature in features)
 
 
 def allocate(field: Field, n: int) -> np.ndarray:

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fields import FIELD_BY_NAME, allocate, fields_for
+from . import fields as _fields
+from .fields import allocate, fields_for
 
 
 class ParticleSet:
@@ -70,10 +71,11 @@ class ParticleSet:
 
     def set(self, name: str, values) -> None:
         """Assign a registry field by name, with a clear error for an unknown name."""
-        if name not in FIELD_BY_NAME:
-            raise KeyError(f"unknown particle field {name!r}; known: {sorted(FIELD_BY_NAME)}")
-        if FIELD_BY_NAME[name] not in self.fields:
-            raise KeyError(f"particle field {name!r} needs the {FIELD_BY_NAME[name].feature!r} "
+        registry = _fields.FIELD_BY_NAME          # the declared physics' fields included
+        if name not in registry:
+            raise KeyError(f"unknown particle field {name!r}; known: {sorted(registry)}")
+        if registry[name] not in self.fields:
+            raise KeyError(f"particle field {name!r} needs the {registry[name].feature!r} "
                            f"feature, which these particles do not have")
         getattr(self, name)[...] = values
 

@@ -13,6 +13,7 @@ from .forces.force_loop import (MHD_ALPHA_B, MHD_NPAR, MHD_OVERCLEAN, MHD_SIGMA,
 
 TENSILE_MODES = {"beta_ramp": TENSILE_BETA_RAMP, "always": TENSILE_ALWAYS, "none": TENSILE_NONE}
 from .kernels import kernel_info
+from .physics_registry import declarations, enabled
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,18 @@ class Physics:
     sink_magnetic: bool = False
     merge_radius: float = 0.0                 # 0: sinks never merge
     merge_radius_uncond: float = 0.0
-    # radiation (starsph.radiation): the RadiationSetup in code units, None when disabled
-    radiation: object = None
+    # the self-declaring physics (starsph.physics_registry): (name, code-unit parameters) of
+    # those enabled, read as phys.<name> (None when disabled)
+    declared: tuple = ()
+
+    def __getattr__(self, name):
+        if not name.startswith("__") and name != "declared":
+            for key, params in self.declared:
+                if key == name:
+                    return params
+            if any(d.name == name for d in declarations()):
+                return None
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def mhd_par(self) -> np.ndarray:
@@ -101,6 +112,9 @@ class Physics:
             out.update({"alphaB": self.alpha_B, "psidecayfac": self.clean_sigma,
                         "overcleanfac": self.overclean, "Bextx": self.B_external[0],
                         "Bexty": self.B_external[1], "Bextz": self.B_external[2]})
+        for decl in enabled(self):
+            if decl.header is not None:
+                out.update(decl.header(getattr(self, decl.name)))
         return out
 
     @classmethod
@@ -143,11 +157,9 @@ class Physics:
                               else to_code(sc.merge_radius, units, LENGTH)),
                 merge_radius_uncond=(0.0 if sc.merge_radius_unconditional is None
                                      else to_code(sc.merge_radius_unconditional, units, LENGTH)))
-        rad_kwargs = {}
-        if cfg.radiation.enabled:
-            from .radiation.config import build_radiation
-            rad_kwargs = dict(radiation=build_radiation(cfg.radiation, units, cfg.eos))
-        return cls(**mhd_kwargs, **eos_kwargs, **sink_kwargs, **rad_kwargs, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
+        declared = tuple((d.name, d.params(cfg, units)) for d in declarations()
+                         if getattr(cfg, d.name).enabled and d.params is not None)
+        return cls(**mhd_kwargs, **eos_kwargs, **sink_kwargs, declared=declared, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
                    kernel=cfg.kernel.name, hfact=cfg.kernel.resolved_hfact, ieos=ieos,
                    gamma=cfg.eos.gamma if ieos == ADIABATIC else 1.0,
                    **({} if ieos == BAROTROPIC else {"polyk": cs * cs}),

@@ -10,8 +10,9 @@ from typing import Literal, Optional, Union
 
 import astropy.units as u
 import numpy as np
-from pydantic import BaseModel, Field, model_validator
+from pydantic import BaseModel, Field, create_model, model_validator
 
+from ..physics_registry import declarations
 from ..problems import problem_specs
 from ..units import CodeUnits
 from .base import (GAMMA_DEFAULT, Density, MagneticStrength, PositiveFrequency,  # noqa: F401
@@ -27,7 +28,6 @@ KERNEL_HFACT = {"cubic": 1.2, "quintic": 1.0, "wendland_c4": 1.5}
 PROBLEM_SPECS = problem_specs()
 PROBLEM_CLASSES = {name: spec.model for name, spec in PROBLEM_SPECS.items()}
 PERIODIC_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.periodic)
-RADIATION_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.radiation)
 GRAVITY_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.gravity)
 MHD_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.mhd)
 PROBLEMS = tuple(PROBLEM_CLASSES)
@@ -306,11 +306,8 @@ class OutputConfig(_Model):
         "unit is a year or more (densities then in g/cm3), code units otherwise"))
 
 
-from ..radiation.config import RadiationConfig  # noqa: E402  (imports this module's base)
-
-
-class RunConfig(_Model):
-    """A complete run: problem, units and numerics."""
+class _RunSections(_Model):
+    """The sections of a run that every run has (RunConfig adds the declared physics')."""
 
     name: str = Field("run", pattern=r"^[A-Za-z0-9_-]+$", description=(
         "Run name: the snapshot prefix <name>_NNNNN.h5 (letters, digits, _ and - only)"))
@@ -328,8 +325,6 @@ class RunConfig(_Model):
     mhd: MHDConfig = Field(default_factory=MHDConfig, description="Magnetic fields (SPMHD)")
     gravity: GravityConfig = Field(default_factory=GravityConfig, description="Self-gravity")
     sinks: SinksConfig = Field(default_factory=SinksConfig, description="Sink particles")
-    radiation: RadiationConfig = Field(default_factory=RadiationConfig,
-                                       description="Radiation: flux-limited diffusion")
 
     def _warm_branch(self):
         """(T, rho_w) of the warm branch that puts a cloud's medium in pressure equilibrium:
@@ -371,9 +366,6 @@ class RunConfig(_Model):
         if self.problem.type in GRAVITY_PROBLEMS and not self.gravity.enabled:
             raise ValueError(f"problem {self.problem.type!r} is self-gravitating: set "
                              "gravity.enabled: true")
-        check = PROBLEM_SPECS[self.problem.type].check
-        if check is not None:
-            check(self)
         if self.sinks.enabled and not self.gravity.enabled:
             raise ValueError("sinks.enabled needs gravity.enabled: true (sinks are gravitating "
                              "point masses)")
@@ -383,21 +375,22 @@ class RunConfig(_Model):
         if getattr(self.problem, "field", None) is not None and not mhd.enabled:
             raise ValueError("problem.field is set but mhd.enabled is false: set "
                              "mhd.enabled: true or remove problem.field")
-        if self.problem.type in RADIATION_PROBLEMS:
-            if not self.radiation.enabled:
-                raise ValueError(f"problem {self.problem.type!r} is a radiation test: set "
-                                 "radiation.enabled: true")
-            if self.radiation.initial.temperature is not None:
-                raise ValueError(f"radiation.initial.temperature is set, but problem "
-                                 f"{self.problem.type!r} sets E itself: remove "
-                                 "radiation.initial.temperature")
-            if self.radiation.opacity.type != "constant":
-                raise ValueError(f"problem {self.problem.type!r} compares with a solution for "
-                                 "a constant opacity: set radiation.opacity.type: constant "
-                                 "(with its kappa)")
-        from ..radiation.config import check_run
-        check_run(self)
+        check = PROBLEM_SPECS[self.problem.type].check
+        if check is not None:
+            check(self)
+        for decl in declarations():
+            if decl.check_run is not None:
+                decl.check_run(self)
         return self
+
+
+# The sections of the self-declaring physics (starsph.physics_registry), after the others.
+RunConfig = create_model(
+    "RunConfig", __base__=_RunSections, __module__=__name__,
+    __doc__="A complete run: problem, units and numerics.",
+    **{decl.name: (decl.section, Field(default_factory=decl.section,
+                                       description=decl.description))
+       for decl in declarations()})
 
 
 # Non-problem overrides of a good default run, per problem, and the named set-ups: a

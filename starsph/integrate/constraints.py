@@ -4,9 +4,9 @@ A particle's step is the smallest of them (Price et al. 2018, PASA 35, e031, sec
 ``Courant`` C_cour h/v_sig, with v_sig the largest signal speed over its neighbours (the fast
 magnetosonic speed with MHD, so that the cleaning wave, c_h = overclean times it, is resolved),
 and ``force`` C_force sqrt(h/|a|), both computed inside the force loop; ``sink`` C_force
-sqrt(h/|a_sink|) on the sinks' pull; ``dt_max`` the configured ceiling.  A new physics adds a
-constraint to :func:`constraints_for` (the radiation diffusion time, say) and fills its ``dt``
-in its stage; the steppers read only the combined :attr:`Timestep.dt`.
+sqrt(h/|a_sink|) on the sinks' pull; ``dt_max`` the configured ceiling.  A physics that
+declares itself (:mod:`starsph.physics_registry`) adds its constraints through its declaration
+and fills their ``dt`` in its stage; the steppers read only the combined :attr:`Timestep.dt`.
 """
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from ..physics_registry import enabled
 from .errors import SimulationError
 
 
@@ -82,6 +83,9 @@ def constraints_for(phys, n: int) -> list[Constraint]:
     out = [CourantForce(n)]
     if phys.sinks:
         out.append(SinkForce(n))
+    for decl in enabled(phys):                  # the declared physics' constraints
+        if decl.constraints is not None:
+            out += decl.constraints(phys, n)
     return out + [DtMax(n, phys.dt_max)]
 
 

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ..physics_registry import enabled
 from .energy import specific_energy
 from .errors import SimulationError
 
@@ -20,11 +21,12 @@ def globals_of(sim) -> dict:
     the booked ``eaccreted`` (energy taken by sink creation, accretion and merging) and
     ``edissip`` (viscous and resistive heating that P(rho) gas discards, less the work of
     the Borve term; zero when u is evolved, which keeps that heat); their sum is
-    ``ebudget``.  With radiation, ``erad`` = sum m xi (the radiation energy) is part of
-    ``etot``, ``eboundary`` (booked into ``ebudget``) is the energy that boundary particles
-    held at a T_amb^4 have taken from the rest, and the last implicit update's Picard
-    iterations, total Krylov iterations and final Krylov residual are ``radpicard``,
-    ``radkrylov``, ``radresid``."""
+    ``ebudget``.  A declared physics (:mod:`starsph.physics_registry`) adds its columns, of
+    which its ``energy_columns`` are part of ``etot`` and its ``budget_columns`` booked into
+    ``ebudget``: with radiation, ``erad`` = sum m xi (the radiation energy) is part of
+    ``etot``, ``eboundary`` (booked) is the energy that boundary particles held at a T_amb^4
+    have taken from the rest, and the last implicit update's Picard iterations, total Krylov
+    iterations and final Krylov residual are ``radpicard``, ``radkrylov``, ``radresid``."""
     p = sim.state.particles
     m = p.m
     ekin = 0.5 * float(np.sum(m * np.sum(p.vxyz**2, axis=0)))
@@ -56,14 +58,24 @@ def globals_of(sim) -> dict:
     epot = 0.5 * float(np.dot(m, p.poten)) if sim.phys.gravity else 0.0
     if sinks is not None:            # poten holds the sinks' potential once, not halved
         epot += -0.5 * float(np.dot(m, sim.sinks.phi_from_sinks)) + sim.sinks.epot_sinks
-    erad = float(np.sum(m * p.xi)) if sim.phys.radiation is not None else 0.0
-    etot = ekin + etherm + emag + epsi + epot + erad
+    declared, energy, booked = {}, [], []       # the declared physics' columns
+    for decl in enabled(sim.phys):
+        runtime = getattr(sim, decl.name, None)
+        if decl.ev_columns and runtime is not None:
+            declared.update(runtime.ev_row(sim))
+            energy += decl.energy_columns
+            booked += decl.budget_columns
+    etot = ekin + etherm + emag + epsi + epot
+    for col in energy:
+        etot += declared[col]
     hdr = sim.state.header
     eacc, ediss = float(hdr.get("e_accreted", 0.0)), float(hdr.get("e_dissipated", 0.0))
-    ebound = float(hdr.get("e_boundary", 0.0))           # radiation boundary rows (booked)
+    ebudget = etot + eacc + ediss
+    for col in booked:
+        ebudget += declared[col]
     return {"time": sim.state.time, "ekin": ekin, "etherm": etherm, "emag": emag,
             "epsi": epsi, "epot": epot, "etot": etot,
-            "eaccreted": eacc, "edissip": ediss, "ebudget": etot + eacc + ediss + ebound,
+            "eaccreted": eacc, "edissip": ediss, "ebudget": ebudget,
             "totmom": float(np.linalg.norm(mom)),
             "angtot": float(np.linalg.norm(ang)), "rhomax": float(p.rho.max()),
             "rhoave": float(np.mean(p.rho)), "dt": sim.state.dt_next,
@@ -71,10 +83,7 @@ def globals_of(sim) -> dict:
             "xcom": com[0], "ycom": com[1], "zcom": com[2], "alphamax": float(p.alpha.max()),
             "px": mom[0], "py": mom[1], "pz": mom[2], "Lx": ang[0], "Ly": ang[1], "Lz": ang[2],
             "hdivbbmax": hdivbb_max, "hdivbbave": hdivbb_ave, "nsink": nsink,
-            "msink": msink,
-            **({"erad": erad, "eboundary": ebound, **sim.radiation.ev_values()}
-               if sim.radiation is not None
-               else {})}
+            "msink": msink, **declared}
 
 def energy_error(sim, glob: dict) -> float:
     """|E_budget - E_budget(0)| / scale for the values of :func:`globals_of`.
@@ -85,8 +94,11 @@ def energy_error(sim, glob: dict) -> float:
     header entries (``ebudget0``, ``escale``), so a restart goes on checking against the
     run's start."""
     hdr = sim.state.header
-    scale = max(abs(glob["epot"]), glob["ekin"] + glob["emag"] + glob["epsi"] + glob.get("erad", 0.0)
-                + (glob["etherm"] if sim.phys.evolve_u else 0.0))
+    kinetic = glob["ekin"] + glob["emag"] + glob["epsi"]
+    for decl in enabled(sim.phys):              # the declared physics' energies (erad)
+        for col in decl.energy_columns:
+            kinetic += glob.get(col, 0.0)
+    scale = max(abs(glob["epot"]), kinetic + (glob["etherm"] if sim.phys.evolve_u else 0.0))
     if "ebudget0" not in hdr:
         hdr["ebudget0"] = glob["ebudget"]
     hdr["escale"] = max(float(hdr.get("escale", 0.0)), scale)

@@ -5,7 +5,8 @@ kick-drift-kick operations (Price et al. 2018, PASA 35, e031, eqs. 68-70): ``kic
 rate on a set of particles), ``predict`` (y += tau rate on all, to the time of the next
 evaluation), and ``save``/``restore`` around it.  Positions are drifted by the stepper (with the
 sinks' gravity inside the drift, :mod:`.sink_drift`); h is predicted from the continuity
-equation.  A new physics adds its pair in :func:`evolved_pairs`; the steppers do not change.
+equation.  A physics that declares itself (:mod:`starsph.physics_registry`) adds its pairs
+through its declaration; the steppers do not change.
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics_registry import enabled
 from .energy import book
 
 
@@ -36,6 +38,9 @@ def evolved_pairs(phys) -> tuple[Pair, ...]:
         pairs.append(Pair("u", "dudt"))
     if phys.mhd:
         pairs += [Pair("Bevol", "dBevoldt"), Pair("psi", "dpsidt")]
+    for decl in enabled(phys):                  # the declared physics' pairs
+        if decl.evolved is not None:
+            pairs += decl.evolved(phys)
     return tuple(pairs)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from .. import sinks as sinklib
 from ..eos import BAROTROPIC
 from ..physics import Physics
+from ..physics_registry import declarations
 from ..state import SimState
 from . import diagnostics
 from .block_step import BlockStepper
@@ -87,25 +88,20 @@ class Simulation:
         self.stages = build_stages(self)
         self.block = BlockStepper(self)
         self.operator_split = []        # callables (sim, dt) after each step or block
-        self.radiation = None
-        if phys.radiation is not None:
-            self._add_radiation()
-        elif "radiation" in p.features:
-            raise SimulationError("the particles carry radiation fields (xi) but "
-                                  "radiation.enabled is false: set radiation.enabled: true")
-
-    def _add_radiation(self) -> None:
-        """The radiation fields (xi from ``radiation.initial`` unless the initial conditions
-        set it) and the implicit update after each step (:mod:`starsph.radiation.stage`)."""
-        from ..radiation.stage import RadiationUpdate
-        p = self.state.particles
-        self._initial_xi = "radiation" not in p.features
-        if self._initial_xi:
-            p.add_feature("radiation")
-        if "temperature" not in p.features:
-            p.add_feature("temperature")
-        self.radiation = RadiationUpdate(self)
-        self.operator_split.append(self.radiation)
+        self.declared = []              # runtimes of the declared physics this run has
+        for decl in declarations():
+            runtime = None
+            if getattr(phys, decl.name) is not None:
+                runtime = decl.attach(self) if decl.attach is not None else None
+            elif decl.fields and decl.name in p.features:
+                raise SimulationError(f"the particles carry {decl.name} fields "
+                                      f"({decl.fields[0].name}) but {decl.name}.enabled is "
+                                      f"false: set {decl.name}.enabled: true")
+            setattr(self, decl.name, runtime)
+            if runtime is not None:
+                self.declared.append(runtime)
+                if decl.split:
+                    self.operator_split.append(runtime)
 
     # -- the evaluation --------------------------------------------------------------------
     def active_mask(self):
@@ -161,25 +157,22 @@ class Simulation:
             self.sinks.refresh()                           # for the .ev file of a restart
             # every particle was evaluated at this (output) time, with these sinks
             self.sinks.poten_sinks = self.sinks.phi_from_sinks.copy()
-        if self.state.dt_next != 0.0 and self.radiation is not None and self._initial_xi:
-            raise SimulationError("radiation.enabled is true but the snapshot has no radiation "
-                                  "field (xi): radiation cannot be switched on at a restart; "
-                                  "start a new run")
         if self.state.dt_next == 0.0:
             p = self.state.particles
             if self.phys.mhd and not np.any(p.Bevol):
                 self.densities()
                 p.Bevol[:] = p.Bxyz / p.rho          # the initial conditions' own field
-            if self.radiation is not None and self._initial_xi:
-                self.densities()
-                p.xi[:] = self.phys.radiation.initial_xi(p.rho, p.u)
+            self._each_declared("start")
             self.derivatives(0.0)
-            if self.radiation is not None:
-                from ..radiation.stage import derived_fields
-                derived_fields(p, self.phys.radiation, self)
-                self.radiation.limit_step(self)
-        elif self.radiation is not None:        # a restart: dt_next is the snapshot's
-            self.radiation.dt_limit = self.radiation.exchange_limit(self.state.particles)
+            self._each_declared("started")
+        else:                                   # a restart: dt_next is the snapshot's
+            self._each_declared("restarted")
+
+    def _each_declared(self, hook: str) -> None:
+        """Call ``runtime.<hook>(self)`` of each declared physics that defines it."""
+        for runtime in self.declared:
+            if hasattr(runtime, hook):
+                getattr(runtime, hook)(self)
 
     def split_limit(self) -> float:
         """The longest step (or block) the operator-split updates allow (``dt_limit``)."""

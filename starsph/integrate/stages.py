@@ -4,9 +4,9 @@ order -> density -> EOS -> [B from B/rho] -> [switches] -> gravity -> forces -> 
 induction] -> [Borve momentum] -> [dissipative heating] -> [sinks] -> timestep.  A stage is
 called as ``stage(sim, ev)`` with the :class:`Evaluation` (arrays carried through the Morton
 reordering, each particle's step length); ``reorder`` and ``remove`` keep its per-particle
-arrays with the particles.  :func:`build_stages` picks the stages a run's physics needs; a new
-physics adds its stage there (and its pair in :mod:`.evolved`, its constraint in
-:mod:`.constraints`), and the steppers do not change.
+arrays with the particles.  :func:`build_stages` picks the stages a run's physics needs; a
+physics that declares itself (:mod:`starsph.physics_registry`) inserts its stages after a named
+one through its declaration, and the steppers do not change.
 """
 from __future__ import annotations
 
@@ -24,6 +24,7 @@ from ..forces import cullen_dehnen_update, force_pass
 from ..forces.force_loop import TENSILE_NONE
 from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
 from ..kernels.softening import softening_tables
+from ..physics_registry import enabled
 from ..tree import build_tree, morton_order, update_node_h
 from .errors import SimulationError
 
@@ -384,4 +385,8 @@ def build_stages(sim) -> Stages:
     if sim.sinks is not None:
         stages.append(sim.sinks)
     stages.append(TimestepStage(sim.timestep))
+    for decl in enabled(phys):                  # the declared physics' stages
+        for after, stage in (decl.stages(sim) if decl.stages is not None else ()):
+            names = [s.name for s in stages]
+            stages.insert(names.index(after) + 1, stage)
     return Stages(stages)

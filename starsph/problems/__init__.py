@@ -3,7 +3,7 @@ each one reports.
 
 Each problem declares itself in a small config module, ``<module>_config.py``, beside its
 set-up module: the pydantic model of its ``problem:`` section, the other sections' defaults of a
-good run, what it needs (MHD, gravity, radiation, a periodic box), any cross-checks against the
+good run, what it needs (MHD, gravity, a periodic box), any cross-checks against the
 other sections and its named set-ups, as a :class:`ProblemSpec` in that module's ``PROBLEMS``.
 :data:`CONFIG_MODULES` lists those modules (one line per module; their order is the order in
 which problems are listed), and :mod:`starsph.config.schema` assembles the ``problem:`` union
@@ -58,7 +58,6 @@ class ProblemSpec:
     periodic: bool = False
     mhd: bool = False
     gravity: bool = False
-    radiation: bool = False
     check: Optional[Callable] = None
     setups: dict = field(default_factory=dict)
 

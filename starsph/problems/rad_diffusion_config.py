@@ -7,6 +7,7 @@ from pydantic import Field
 
 from ..config.base import GAMMA_DEFAULT, Density, PositiveLength, PositiveTemperature, _Model
 from . import ProblemSpec
+from .rad_equilibration_config import check_radiation_test
 
 
 class RadDiffusionProblem(_Model):
@@ -34,7 +35,8 @@ class RadDiffusionProblem(_Model):
 
 PROBLEMS = (
     # t_end doubles the pulse's variance: sigma0^2 / (2 D), D = c / (3 kappa rho); 32 steps
-    ProblemSpec(RadDiffusionProblem, "rad_diffusion", periodic=True, radiation=True,
+    ProblemSpec(RadDiffusionProblem, "rad_diffusion", periodic=True,
+                check=check_radiation_test,
                 defaults={"eos": {"gamma": GAMMA_DEFAULT},
                           "radiation": {"enabled": True, "mu": 0.6,
                                         "opacity": {"type": "constant", "kappa": "0.4 cm2/g"}},

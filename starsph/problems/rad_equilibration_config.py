@@ -36,8 +36,25 @@ class RadEquilibrationProblem(_Model):
         "must stay null)"))
 
 
+def check_radiation_test(run) -> None:
+    """A radiation test (this one or rad_diffusion) against the other sections of ``run``: it
+    needs radiation, sets E itself and compares with a solution for a constant opacity."""
+    if not run.radiation.enabled:
+        raise ValueError(f"problem {run.problem.type!r} is a radiation test: set "
+                         "radiation.enabled: true")
+    if run.radiation.initial.temperature is not None:
+        raise ValueError(f"radiation.initial.temperature is set, but problem "
+                         f"{run.problem.type!r} sets E itself: remove "
+                         "radiation.initial.temperature")
+    if run.radiation.opacity.type != "constant":
+        raise ValueError(f"problem {run.problem.type!r} compares with a solution for "
+                         "a constant opacity: set radiation.opacity.type: constant "
+                         "(with its kappa)")
+
+
 PROBLEMS = (
-    ProblemSpec(RadEquilibrationProblem, "rad_equilibration", periodic=True, radiation=True,
+    ProblemSpec(RadEquilibrationProblem, "rad_equilibration", periodic=True,
+                check=check_radiation_test,
                 defaults={"eos": {"gamma": GAMMA_DEFAULT},
                           "radiation": {"enabled": True, "mu": 0.6,
                                         "opacity": {"type": "constant", "kappa": "0.4 cm2/g"}},

@@ -21,8 +21,8 @@ Numba and PETSc with every configuration.
 """
 import importlib
 
-# starsph.config.schema imports .config, which imports the schema's base model: importing
-# starsph.config first makes that order hold even when a radiation module is imported first.
+# .config imports the config's base model (starsph.config.base), which loads starsph.config
+# first; the schema takes the section from .declaration (starsph.physics_registry).
 importlib.import_module("..config", __name__)
 
 _EXPORTS = {

@@ -1,0 +1,68 @@
+"""The physics that declare themselves: each fills in one :class:`PhysicsDeclaration` in its own
+package, and :data:`DECLARATION_MODULES` registers it (one line).
+
+From the declarations the rest of the code takes, with no branch of its own for that physics:
+
+- the config section ``<name>:`` of :class:`starsph.config.schema.RunConfig` (its pydantic
+  model ``section``, which has an ``enabled`` flag, and ``description``) and the checks against
+  the other sections (``check_run``);
+- the particle fields (``fields``: :class:`starsph.fields.Field` records whose ``feature`` is
+  the name) in :data:`starsph.fields.PARTICLE_FIELDS`, hence in snapshots and restarts;
+- the code-unit parameters (``params(cfg, units)``, when the section is enabled), which the
+  run's :class:`starsph.physics.Physics` holds as ``phys.<name>`` (None when disabled), and
+  the snapshot header entries made from them (``header``);
+- what one run of the physics does (``attach(sim)``, its runtime object, ``sim.<name>``):
+  derivative stages inserted after a named stage (``stages``), an operator-split update after
+  each step or block (``split``: the runtime is called ``(sim, dt)`` and may hold a
+  ``dt_limit`` on the next step or block), the evolved (variable, rate) pairs (``evolved``) and
+  the per-particle timestep constraints (``constraints``);
+- its ``.ev`` columns (``ev_columns``, filled by the runtime's ``ev_row(sim)``), of which
+  ``energy_columns`` are part of ``etot`` and ``budget_columns`` booked into ``ebudget``.
+
+The runtime may also define ``start(sim)`` (a new run, before the first evaluation),
+``started(sim)`` (after it) and ``restarted(sim)`` (a run continued from a snapshot).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import import_module
+from typing import Callable, Optional
+
+#: One line per self-declaring physics: the module holding its ``DECLARATION``.  The order is
+#: that of the config sections, the particle fields and the .ev columns.
+DECLARATION_MODULES = (
+    "starsph.radiation.declaration",
+)
+
+
+@dataclass(frozen=True)
+class PhysicsDeclaration:
+    """What a physics brings (module docstring); every hook is optional but ``section``."""
+
+    name: str                                   # config section, phys.<name>, particle feature
+    section: type                               # pydantic model of the section (``enabled``)
+    description: str                            # the section's comment in the YAML
+    fields: tuple = ()                          # starsph.fields.Field, feature == name
+    params: Optional[Callable] = None           # (cfg, units) -> code-unit parameters
+    check_run: Optional[Callable] = None        # (run config) -> None, raises ValueError
+    header: Optional[Callable] = None           # params -> {snapshot header entry: value}
+    attach: Optional[Callable] = None           # sim -> runtime object (sim.<name>)
+    split: bool = False                         # the runtime is an operator-split update
+    stages: Optional[Callable] = None           # sim -> [(after stage name, Stage)]
+    evolved: Optional[Callable] = None          # phys -> (integrate.evolved.Pair, ...)
+    constraints: Optional[Callable] = None      # (phys, n) -> [integrate.constraints.Constraint]
+    ev_columns: tuple = ()                      # filled by runtime.ev_row(sim)
+    energy_columns: tuple = ()                  # of ev_columns: part of etot
+    budget_columns: tuple = ()                  # of ev_columns: booked into ebudget
+
+
+@lru_cache(maxsize=None)
+def declarations() -> tuple:
+    """Every registered :class:`PhysicsDeclaration`, in :data:`DECLARATION_MODULES` order."""
+    return tuple(import_module(module).DECLARATION for module in DECLARATION_MODULES)
+
+
+def enabled(phys) -> tuple:
+    """The declarations whose physics the run of ``phys`` (a Physics) has."""
+    return tuple(d for d in declarations() if getattr(phys, d.name, None) is not None)
