@@ -18,7 +18,7 @@ from ..units import CodeUnits
 from .base import (GAMMA_DEFAULT, Density, MagneticStrength, PositiveFrequency,  # noqa: F401
                    PositiveLength, PositiveMass, PositiveTemperature, PositiveTime,
                    PositiveVelocity, UniformField, _changed_keys, _Model)
-from .quantity import DENSITY, LENGTH, MASS, QuantityType, to_code
+from .quantity import DENSITY, LENGTH, QuantityType, to_code
 
 KERNEL_HFACT = {"cubic": 1.2, "quintic": 1.0, "wendland_c4": 1.5}
 
