@@ -41,7 +41,8 @@ class PhysicsDeclaration:
     """What a physics brings (module docstring); every hook is optional but ``section``."""
 
     name: str                                   # config section, phys.<name>, particle feature
-    section: type                               # pydantic model of the section (``enabled``)
+    section: object                             # pydantic model of the section (``enabled``),
+                                                # or "module:name" of it, imported on first use
     description: str                            # the section's comment in the YAML
     fields: tuple = ()                          # starsph.fields.Field, feature == name
     params: Optional[Callable] = None           # (cfg, units) -> code-unit parameters
@@ -55,6 +56,14 @@ class PhysicsDeclaration:
     ev_columns: tuple = ()                      # filled by runtime.ev_row(sim)
     energy_columns: tuple = ()                  # of ev_columns: part of etot
     budget_columns: tuple = ()                  # of ev_columns: booked into ebudget
+
+    def section_model(self) -> type:
+        """The section's model (imported here when ``section`` names it, so that reading the
+        fields of a snapshot loads no solver library)."""
+        if isinstance(self.section, str):
+            module, _, name = self.section.partition(":")
+            return getattr(import_module(module), name)
+        return self.section
 
 
 @lru_cache(maxsize=None)

@@ -80,3 +80,22 @@ def test_a_new_physics_is_its_module_plus_one_registration_line(tmp_path):
         assert res["dt"] == pytest.approx(C * 0.1, rel=1e-9)     # .ev rows keep 10 digits
     ratio = results[0]["tracer"] / results[1]["tracer"]
     assert 3.5 < ratio < 4.5, (results, ratio)
+
+
+def test_declarations_load_in_any_order_and_the_field_registry_loads_no_solver():
+    """A problem's or a physics' config module can be imported before the schema, and the
+    field registry (what snapshot readers use) is assembled without importing PETSc."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "import starsph.fields as f\n"
+            "names = [x.name for x in f.PARTICLE_FIELDS]\n"
+            "assert 'xi' in names and 'petsc4py' not in sys.modules, names\n"
+            "import starsph.problems.cloud_config, starsph.radiation.config\n"
+            "from starsph.config import RunConfig, default_config\n"
+            "assert list(RunConfig.model_fields)[-1] == 'radiation'\n"
+            "default_config('cloud')\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]

@@ -388,8 +388,8 @@ class _RunSections(_Model):
 RunConfig = create_model(
     "RunConfig", __base__=_RunSections, __module__=__name__,
     __doc__="A complete run: problem, units and numerics.",
-    **{decl.name: (decl.section, Field(default_factory=decl.section,
-                                       description=decl.description))
+    **{decl.name: (decl.section_model(), Field(default_factory=decl.section_model(),
+                                               description=decl.description))
        for decl in declarations()})
 
 

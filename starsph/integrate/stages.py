@@ -388,5 +388,9 @@ def build_stages(sim) -> Stages:
     for decl in enabled(phys):                  # the declared physics' stages
         for after, stage in (decl.stages(sim) if decl.stages is not None else ()):
             names = [s.name for s in stages]
+            if after not in names:
+                raise ValueError(f"physics {decl.name!r} puts its stage {stage.name!r} after "
+                                 f"{after!r}, which this run does not have; its stages: "
+                                 f"{', '.join(names)}")
             stages.insert(names.index(after) + 1, stage)
     return Stages(stages)

@@ -1,7 +1,8 @@
 """Radiation declares itself (:mod:`starsph.physics_registry`): the ``radiation:`` section
-(:mod:`.config`), the fields xi = E/rho and those derived from (rho, u, xi), the code-unit
-:class:`.config.RadiationSetup` (``phys.radiation``), the operator-split implicit update with its
-exchange step limit (:class:`.stage.RadiationUpdate`) and the .ev columns.
+(:mod:`.config`, named here and imported on first use, since it loads PETSc), the fields
+xi = E/rho and those derived from (rho, u, xi), the code-unit :class:`.config.RadiationSetup`
+(``phys.radiation``), the operator-split implicit update with its exchange step limit
+(:class:`.stage.RadiationUpdate`) and the .ev columns.
 
 Radiation has no explicitly evolved pair and no per-particle constraint: xi changes only in the
 implicit update after each step or block (Whitehouse & Bate 2004, MNRAS 350, 1078), which also
@@ -11,7 +12,6 @@ from __future__ import annotations
 
 from ..fields import TEMPERATURE_DIMS, Field
 from ..physics_registry import PhysicsDeclaration
-from .config import RadiationConfig, build_radiation, check_run
 
 #: xi = E/rho is evolved (by the implicit update); the rest is derived from (rho, u, xi) after
 #: each update, for the snapshot.
@@ -34,7 +34,13 @@ EV_COLUMNS = ("erad", "eboundary", "radpicard", "radkrylov", "radresid")
 
 
 def _params(cfg, units):
+    from .config import build_radiation
     return build_radiation(cfg.radiation, units, cfg.eos)
+
+
+def _check_run(run):
+    from .config import check_run
+    check_run(run)
 
 
 def _attach(sim):
@@ -83,7 +89,7 @@ def _attach(sim):
 
 
 DECLARATION = PhysicsDeclaration(
-    name="radiation", section=RadiationConfig,
+    name="radiation", section="starsph.radiation.config:RadiationConfig",
     description="Radiation: flux-limited diffusion",
-    fields=FIELDS, params=_params, check_run=check_run, attach=_attach, split=True,
+    fields=FIELDS, params=_params, check_run=_check_run, attach=_attach, split=True,
     ev_columns=EV_COLUMNS, energy_columns=("erad",), budget_columns=("eboundary",))
