@@ -38,18 +38,20 @@ from starsph.driver import run
 from starsph.io.snapshot import load_snapshot
 from starsph.io.evfile import read_ev
 
-out = {"sections": list(RunConfig.model_fields)[-2:], "errors": []}
+out = {"sections": list(RunConfig.model_fields)[-2:], "runs": []}
 cfg = default_config("uniform_box")
 out["yaml_has_toy"] = "\ntoy:\n" in dump_commented_yaml(cfg)
-cfg = config_from_text("problem: {type: uniform_box, resolution: 8}\n"
-                       "time: {t_end: 0.1, dt_output: 0.1}\noutput: {progress: false}\n"
-                       "toy: {enabled: true, tau: 0.1, C: %s}\n" % sys.argv[3])
-run(cfg, sys.argv[2], progress=False)
-snap = load_snapshot(sys.argv[2] + "/run_00001.h5")
-ev = read_ev(sys.argv[2] + "/run01.ev")
-out["tracer"] = float(np.max(np.abs(np.asarray(snap["tracer"]) - math.exp(-1.0))))
-out["columns"] = list(ev)[-1]
-out["dt"] = float(np.asarray(ev["dt"])[0])
+for C in (0.1, 0.05):
+    cfg = config_from_text("problem: {type: uniform_box, resolution: 8}\n"
+                           "time: {t_end: 0.1, dt_output: 0.1}\noutput: {progress: false}\n"
+                           "toy: {enabled: true, tau: 0.1, C: %r}\n" % C)
+    where = sys.argv[2] + "/C%r" % C
+    run(cfg, where, progress=False)
+    snap = load_snapshot(where + "/run_00001.h5")
+    ev = read_ev(where + "/run01.ev")
+    out["runs"].append({
+        "C": C, "tracer": float(np.max(np.abs(np.asarray(snap["tracer"]) - math.exp(-1.0)))),
+        "column": list(ev)[-1], "dt": float(np.asarray(ev["dt"])[0])})
 print(json.dumps(out))
 """
 
@@ -60,26 +62,24 @@ def test_a_new_physics_is_its_module_plus_one_registration_line(tmp_path):
     in the snapshot, its stage, evolved pair and constraint (the first step is C tau, below
     the Courant step of the static box), and its .ev column.  Its tracer follows
     exp(-t/tau) to second order in dt, as the kick-drift-kick leapfrog should: halving C
-    divides the error at t = tau by 4 (3.5 to 4.5 allowed: the last step of each run is cut
-    to land on t_end)."""
+    divides the error at t = tau by 4 (measured 3.99; 3.5 to 4.5 allowed for the O(dt^3)
+    terms at these steps)."""
     import json
     import pathlib
     import subprocess
     import sys
 
     data = str(pathlib.Path(__file__).parent / "data")
-    results = []
-    for C in (0.1, 0.05):
-        done = subprocess.run([sys.executable, "-c", TOY_RUN, data, str(tmp_path / f"C{C}"),
-                               str(C)], capture_output=True, text=True, timeout=300)
-        assert done.returncode == 0, done.stderr[-3000:]
-        results.append(json.loads(done.stdout.strip().splitlines()[-1]))
-    for C, res in zip((0.1, 0.05), results):
-        assert res["sections"] == ["radiation", "toy"] and res["yaml_has_toy"]
-        assert res["columns"] == "tracermass"
-        assert res["dt"] == pytest.approx(C * 0.1, rel=1e-9)     # .ev rows keep 10 digits
-    ratio = results[0]["tracer"] / results[1]["tracer"]
-    assert 3.5 < ratio < 4.5, (results, ratio)
+    done = subprocess.run([sys.executable, "-c", TOY_RUN, data, str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    res = json.loads(done.stdout.strip().splitlines()[-1])
+    assert res["sections"] == ["radiation", "toy"] and res["yaml_has_toy"]
+    for r in res["runs"]:
+        assert r["column"] == "tracermass"
+        assert r["dt"] == pytest.approx(r["C"] * 0.1, rel=1e-9)     # .ev rows keep 10 digits
+    ratio = res["runs"][0]["tracer"] / res["runs"][1]["tracer"]
+    assert 3.5 < ratio < 4.5, (res, ratio)
 
 
 def test_declarations_load_in_any_order_and_the_field_registry_loads_no_solver():
