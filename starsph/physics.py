@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .eos import ADIABATIC, BAROTROPIC, EOS_IDS, ISOTHERMAL
-from .forces.force_loop import (MHD_ALPHA_B, MHD_NPAR, MHD_OVERCLEAN, MHD_SIGMA, MHD_TENSILE,
-                                SIGNAL_PRESSURE, SIGNAL_VELOCITY, TENSILE_ALWAYS,
+from .forces.force_loop import (MHD_ALPHA_B, MHD_COMPRESSION, MHD_NPAR, MHD_OVERCLEAN, MHD_SIGMA,
+                                MHD_TENSILE, SIGNAL_PRESSURE, SIGNAL_VELOCITY, TENSILE_ALWAYS,
                                 TENSILE_BETA_RAMP, TENSILE_NONE)
 
 TENSILE_MODES = {"beta_ramp": TENSILE_BETA_RAMP, "always": TENSILE_ALWAYS, "none": TENSILE_NONE}
@@ -43,6 +43,7 @@ class Physics:
     alpha_B: float = 1.0                  # artificial resistivity coefficient
     clean_sigma: float = 1.0              # parabolic decay: tau = h/(sigma c_h)
     overclean: float = 1.0                # c_h = overclean * fast speed; 0 switches cleaning off
+    clean_compression: float = 2.0        # ... + clean_compression * h max(0, -div v)
     tensile: int = TENSILE_BETA_RAMP
     B_external: tuple = (0.0, 0.0, 0.0)   # uniform external field (code units)
     max_mean_hdivb: float = math.inf      # stop when the mean h|div B|/|B| exceeds this
@@ -76,6 +77,7 @@ class Physics:
         par = np.zeros(MHD_NPAR)
         par[MHD_ALPHA_B], par[MHD_SIGMA] = self.alpha_B, self.clean_sigma
         par[MHD_OVERCLEAN], par[MHD_TENSILE] = self.overclean, self.tensile
+        par[MHD_COMPRESSION] = self.clean_compression
         return par
 
     @property
@@ -117,6 +119,7 @@ class Physics:
             mhd_kwargs = dict(
                 mhd=True, alpha_B=mhd.resistivity.alpha_B, clean_sigma=mhd.cleaning.sigma,
                 overclean=mhd.cleaning.overclean if mhd.cleaning.enabled else 0.0,
+                clean_compression=mhd.cleaning.compression,
                 tensile=TENSILE_MODES[mhd.tensile_correction],
                 B_external=tuple(mhd.external_field.code_vector(units, None))
                 if mhd.external_field is not None else (0.0, 0.0, 0.0),

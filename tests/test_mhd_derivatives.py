@@ -183,12 +183,35 @@ def test_energy_is_conserved_pairwise(terms):
         assert de_mag < 0 and de_th == pytest.approx(-de_mag, rel=1e-12)
 
 
+def cleaning_speed(p, overclean=1.0, compression=2.0):
+    """c_h = f_clean sqrt(c_s^2 + v_A^2) + f_comp h max(0, -div v) (docs/physics.md)."""
+    fast = np.sqrt(p.cs**2 + np.sum(p.Bxyz**2, axis=0) / p.rho)
+    return overclean * fast + compression * p.h * np.maximum(-p.divv, 0.0)
+
+
+def test_cleaning_speed_in_converging_gas():
+    """The psi equation with the compression part of c_h: converging gas (div v < 0) cleans
+    faster, diverging gas at the fast speed alone, and the Courant step includes c_h."""
+    sigma = 0.4
+    sim, _ = lattice_state(clean_sigma=sigma, overclean=1.5, clean_compression=3.0)
+    p = sim.state.particles
+    p.vxyz[0] = -0.2 * np.sin(K * p.xyz[0])          # div v = -0.2 k cos(kx): both signs
+    p = evaluate(sim, B=perturbed_field, psi=lambda x, y, z: 1e-3 * np.sin(K * y))
+    ch = cleaning_speed(p, 1.5, 3.0)
+    assert np.any(p.divv < 0) and np.any(p.divv > 0)
+    expected = -ch * p.divB - p.psi * sigma * ch / p.h - 0.5 * p.psi * p.divv
+    assert np.allclose(p.dpsidt, expected, rtol=1e-12, atol=0)
+    dt = sim.timestep.by_name["Courant/force"].dt
+    assert np.all(dt <= sim.phys.c_cour * p.h / ch * (1 + 1e-12))
+
+
 def test_parabolic_cleaning_only_removes_energy():
     sim, _ = lattice_state(ncell=8, clean_sigma=1.0)
     p = random_state(sim)
     ekin, eth, emag, epsi, scale = energy_rates(p)
-    expected = -np.sum(p.m * p.psi**2 * np.sqrt(p.cs**2 + np.sum(p.Bxyz**2, 0) / p.rho)
-                       / (p.h * p.rho))
+    ch = cleaning_speed(p)
+    assert np.any(ch > np.sqrt(p.cs**2 + np.sum(p.Bxyz**2, 0) / p.rho))   # compression part
+    expected = -np.sum(p.m * p.psi**2 * ch / (p.h * p.rho))
     assert ekin + eth + emag + epsi == pytest.approx(expected, rel=1e-10)
     assert expected < 0
 

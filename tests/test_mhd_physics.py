@@ -95,8 +95,11 @@ def test_orszag_tang_energies_against_finite_volume(tmp_path):
 
 def test_orszag_tang_low_resolution_map_is_unchanged(tmp_path):
     """Regression guard: the t = 0.5 density and pressure maps of a resolution-24 run, stored
-    when the test was written (tests/data), are reproduced to 1e-6 (round-off differences
-    between machines stay far below that over these 60 steps)."""
+    in tests/data, are reproduced to 1e-6 (round-off differences between machines stay far
+    below that over these 60 steps).  Stored again when the cleaning speed gained its
+    compression term (mhd.cleaning.compression), which changed the maps by 2.3e-3 (rho) and
+    2.7e-3 (P) of their maxima; the energy errors at t = 0.5 stay those quoted above
+    (-20.8 %, -27.0 % at 24; -16.0 %, -17.6 % at 36)."""
     from pathlib import Path
 
     from starsph.problems import orszag_tang

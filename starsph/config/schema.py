@@ -630,6 +630,9 @@ class CleaningConfig(_Model):
     sigma: float = Field(1.0, ge=0, description=(
         "Parabolic decay: tau = h/(sigma c_h); sigma * time.C_cour must be <= 1"))
     overclean: float = Field(1.0, ge=1, description="Cleaning speed c_h in units of the fast speed")
+    compression: float = Field(2.0, ge=0, description=(
+        "Adds this times h max(0, -div v) to c_h, so that cleaning outruns compression, which "
+        "amplifies div B (the infall onto sinks); 0 = the fast speed alone"))
 
 
 class MHDConfig(_Model):

@@ -23,7 +23,8 @@ sum_a m_a f_a is removed by the caller as one uniform acceleration (see
   Fbar_ab = [o_a F_ab(h_a) + o_b F_ab(h_b)]/2,  v_sig,B = |v_ab x rhat_ab| (Price et al. 2018),
   du_a/dt += -sum_b m_b (alpha_B v_sig,B / 4) |B_a - B_b|^2 Fbar_ab  (resistive heating),
 constrained hyperbolic/parabolic cleaning evolving psi/c_h (Tricco & Price 2012; Tricco, Price
-& Bate 2016, eq. 8), psi = c_h (psi/c_h), c_h = f_clean sqrt(c_s^2 + v_A^2):
+& Bate 2016, eq. 8), psi = c_h (psi/c_h), c_h = f_clean sqrt(c_s^2 + v_A^2) + f_comp h max(0, -div v)
+(the second term lets the cleaning outrun compression, which amplifies div B; docs/physics.md):
   d(psi/c_h)_a/dt = -c_h (div B)_a - (psi/c_h)_a sigma c_h / h_a - (psi/c_h)_a (div v)_a / 2,
   (div B)_a = (1/(Omega_a rho_a)) sum_b m_b (B_b - B_a).rhat F_ab(h_a)   (difference operator,
 the conjugate of the symmetric grad psi above, so that cleaning conserves E_mag + E_psi).
@@ -44,8 +45,8 @@ SIGNAL_PRESSURE, SIGNAL_VELOCITY = 0, 1
 TENSILE_NONE, TENSILE_ALWAYS, TENSILE_BETA_RAMP = 0, 1, 2
 
 # slots of the MHD parameter array
-MHD_ALPHA_B, MHD_SIGMA, MHD_OVERCLEAN, MHD_TENSILE = 0, 1, 2, 3
-MHD_NPAR = 4
+MHD_ALPHA_B, MHD_SIGMA, MHD_OVERCLEAN, MHD_TENSILE, MHD_COMPRESSION = 0, 1, 2, 3, 4
+MHD_NPAR = 5
 
 
 @njit(cache=True, inline="always")
@@ -61,6 +62,14 @@ def tensile_fraction(mode, pressure, b2):
     if beta < 10.0:
         return (10.0 - beta) / 8.0
     return 0.0
+
+
+@njit(cache=True, inline="always")
+def cleaning_speed(overclean, compression, fast, h, divv):
+    """c_h = f_clean v_fast + f_comp h max(0, -div v); zero when cleaning is off (f_clean = 0)."""
+    if overclean <= 0.0:
+        return 0.0
+    return overclean * fast + compression * h * max(-divv, 0.0)
 
 
 @njit(parallel=True, cache=True)
@@ -81,6 +90,7 @@ def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour
     sigma_clean = mhd_par[MHD_SIGMA]
     overclean = mhd_par[MHD_OVERCLEAN]
     tensile = int(mhd_par[MHD_TENSILE])
+    compression = mhd_par[MHD_COMPRESSION]
     for k in prange(leaves.shape[0]):
         leaf = leaves[k]
         s, e = start[leaf], end[leaf]
@@ -111,15 +121,16 @@ def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour
             norm_i = cnorm * hi_inv ** 4
             alphai = alpha[i]
             ci = cs[i]
-            Bxi = Byi = Bzi = b2i = psii = 0.0
+            Bxi = Byi = Bzi = b2i = psii = chi = 0.0
             if mhd:
                 Bxi, Byi, Bzi = Bxyz[0, i], Bxyz[1, i], Bxyz[2, i]
                 b2i = Bxi * Bxi + Byi * Byi + Bzi * Bzi
                 ci = np.sqrt(ci * ci + b2i / rhoi)                   # fast speed
-                psii = overclean * ci * psi[i]                       # psi = c_h (psi/c_h)
+                chi = cleaning_speed(overclean, compression, ci, hi, divv[i])
+                psii = chi * psi[i]                                  # psi = c_h (psi/c_h)
             ax, ay, az = axyz[0, i], axyz[1, i], axyz[2, i]
             du = 0.0
-            vsig_max = ci * max(overclean, 1.0) if mhd else ci
+            vsig_max = max(ci, chi) if mhd else ci
             dbx = dby = dbz = 0.0                                    # d(B/rho)/dt
             divb_sym = 0.0                                           # sum for the Borve term
             divb = cbx = cby = cbz = 0.0                             # div B and curl B sums
@@ -197,7 +208,7 @@ def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour
                     dbx -= wi * dvx * bri
                     dby -= wi * dvy * bri
                     dbz -= wi * dvz * bri
-                    psij = overclean * cj * psi[j]
+                    psij = cleaning_speed(overclean, compression, cj, hj, divv[j]) * psi[j]
                     gpsi = wi * psii + wj * psij
                     dbx -= gpsi * rx
                     dby -= gpsi * ry
@@ -233,8 +244,7 @@ def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour
                 divB[i] = divb
                 curlB[0, i], curlB[1, i], curlB[2, i] = cbx * cond_i, cby * cond_i, cbz * cond_i
                 dBevoldt[0, i], dBevoldt[1, i], dBevoldt[2, i] = dbx, dby, dbz
-                ch = overclean * ci
-                dpsidt[i] = -ch * divb - psi[i] * (sigma_clean * ch * hi_inv + 0.5 * divv[i])
+                dpsidt[i] = -chi * divb - psi[i] * (sigma_clean * chi * hi_inv + 0.5 * divv[i])
             axyz[0, i], axyz[1, i], axyz[2, i] = ax, ay, az
             dudt[i] = du
             dt_c = c_cour * hi / vsig_max if vsig_max > 0.0 else np.inf

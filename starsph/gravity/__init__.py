@@ -85,7 +85,7 @@ def zeta_acceleration(tree, xyz, m, h, omega, zeta, kernel: str = "cubic", out=N
     It is the integrator's own term: the force loop run with zero pressure, velocity and
     dissipation, so that only the zeta term is left.
     """
-    from ..forces.force_loop import force_pass
+    from ..forces.force_loop import MHD_NPAR, force_pass
     info = kernel_info(kernel)
     n = xyz.shape[1]
     if out is None:
@@ -95,7 +95,7 @@ def zeta_acceleration(tree, xyz, m, h, omega, zeta, kernel: str = "cubic", out=N
                tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax, tree.hmax,
                tree.leaves, xyz, zeros3, zeros, m, h, np.ones(n), omega, zeros, zeros, zeros,
                _OPEN if period is None else period, out, zeros.copy(), zeros.copy(),
-               False, np.zeros(4), empty3, empty, zeros, empty3, empty, empty, empty3, empty3,
+               False, np.zeros(MHD_NPAR), empty3, empty, zeros, empty3, empty, empty, empty3, empty3,
                True, zeta, np.ones(n, np.bool_), np.zeros(n, np.int8), np.zeros(n, np.int8))
     return out
 
