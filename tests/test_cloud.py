@@ -2,11 +2,13 @@
 accretion, bad cloud and sink parameters get clear errors."""
 import re
 
+import astropy.units as u
 import numpy as np
 import pytest
 
 from starsph import driver, load_snapshot
-from starsph.config import ConfigError, config_from_text, default_config, resolved_yaml
+from starsph.config import (DENSITY, ConfigError, config_from_text, default_config,
+                            resolved_yaml, to_code)
 from starsph.io.evfile import read_ev
 from starsph.io.snapshot import find_snapshots, read_snapshot
 
@@ -180,10 +182,14 @@ def momentum_ratio(snap):
 
 def test_individual_steps_match_global_steps_through_sink_formation(cold_cloud, tmp_path):
     """The cold cloud (MHD, gravity, barotropic, sinks: the campaigns' physics) on global
-    steps: the sink forms at the same time (measured 1.4e-4 apart, relative), holds the same
-    mass at 0.09 Myr (the same 1555 particles) and rho_max agrees within 0.2 % before the sink
-    (0.08 Myr) and 2.3 % after it (0.09 Myr).  Linear momentum after the sink forms: 9.3e-5
-    of its scale on global steps, 3.6e-3 on individual steps at 0.09 Myr.  The latter is the
+    steps: the sink forms at the same time (measured 1.3e-5 apart, relative), holds the same
+    mass at 0.09 Myr (1559 and 1560 particles), rho_max agrees within 0.2 % before the sink
+    (0.08 Myr), and after it the mass of gas denser than 1e-17 g/cm3 agrees within 0.5 %
+    (0.09 Myr).  After the sink, rho_max itself is that of the few particles at the accretion
+    radius and jumps by up to a factor 2 from step to step as they are accreted (7.5e6 to
+    1.5e7 code units over the global run's last 0.0005 code times), so it is not compared at
+    one instant.  Linear momentum after the sink forms: 9.0e-5
+    of its scale on global steps, 2.6e-3 on individual steps at 0.09 Myr.  The latter is the
     block steps' integration error in the gas self-gravity and pressure of the accreting
     gas, not a bookkeeping gap: halving C_force and C_cour halves it, accreting only
     particles whose step ends does not change it, and so does not the settling of the
@@ -196,8 +202,11 @@ def test_individual_steps_match_global_steps_through_sink_formation(cold_cloud, 
     assert nsink == [0, 1, 0, 1]
     assert glob[1].sinks.t_form[0] == pytest.approx(ind[1].sinks.t_form[0], rel=1e-3)
     assert glob[1].sinks.m[0] == pytest.approx(ind[1].sinks.m[0], rel=1e-2)
-    for g, i, tol in zip(glob, ind, (0.01, 0.03)):
-        assert g.particles.rho.max() == pytest.approx(i.particles.rho.max(), rel=tol)
+    assert glob[0].particles.rho.max() == pytest.approx(ind[0].particles.rho.max(), rel=0.01)
+    units = cloud_config(*COLD_CLOUD).units.code_units()
+    dense = to_code(1e-17 * u.g / u.cm**3, units, DENSITY)
+    mass = [np.sum(s.particles.m[s.particles.rho > dense]) for s in (glob[1], ind[1])]
+    assert mass[0] == pytest.approx(mass[1], rel=0.02)
     assert momentum_ratio(glob[1]) < 5e-4
     assert momentum_ratio(ind[1]) < 5e-3
 
