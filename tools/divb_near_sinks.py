@@ -352,9 +352,8 @@ def plot(runs, afters, tol, png) -> None:
             continue
         x, med, p90, _ = profile(pre[0], pre[1])
         c = colours[k % len(colours)]
-        ax.plot(x, med, "-o", ms=3, color=c,
-                label=f"{run.label}: median (t$_1$ {pre[7] - run.t_first:+.4f} Myr)")
-        ax.plot(x, p90, "--", color=c, label=f"{run.label}: 90th percentile")
+        ax.plot(x, med, "-o", ms=3, color=c, label=f"{run.label}: median")
+        ax.plot(x, p90, "--", color=c)
     ax.set_title("before the first sink: from the density peak")
     for ax, after in zip(axes[0][1:], afters):
         for k, run in enumerate(runs):
@@ -365,9 +364,8 @@ def plot(runs, afters, tol, png) -> None:
             ratio, d, *_ = run.particles(path)
             x, med, p90, _ = profile(ratio, d)
             c = colours[k % len(colours)]
-            ax.plot(x, med, "-o", ms=3, color=c,
-                    label=f"{run.label}: median (t$_1$ + {t - run.t_first:.4f} Myr)")
-            ax.plot(x, p90, "--", color=c, label=f"{run.label}: 90th percentile")
+            ax.plot(x, med, "-o", ms=3, color=c)
+            ax.plot(x, p90, "--", color=c)
         ax.set_title(f"{after * 1e3:g} kyr after the first sink")
     for ax in axes[0]:
         ax.axvline(1.0, color="0.5", lw=0.8, ls=":")
@@ -376,11 +374,13 @@ def plot(runs, afters, tol, png) -> None:
         ax.set_yscale("log")
         ax.set_xlabel("distance to the nearest sink / r$_{acc}$")
         ax.grid(alpha=0.3, which="both", lw=0.4)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=6.5, loc="lower left")
     axes[0][0].set_xlabel("distance to the density peak / r$_{acc}$ of the first sink")
     axes[0][0].set_ylabel(r"h |$\nabla\cdot$B| / |B| (gas)")
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    handles.append(plt.Line2D([], [], color="0.3", ls="--"))
+    labels.append("dashed: 90th percentile")
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     png = pathlib.Path(png)
     png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, dpi=120)
