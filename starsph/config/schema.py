@@ -319,6 +319,9 @@ class CloudProblem(_Model):
     medium: Optional[MediumConfig] = Field(None, description=(
         "Low-density medium in a periodic cube around the cloud (needed with a magnetic "
         "field, which otherwise ends at a free surface); null = vacuum"))
+    temperature: Optional[PositiveTemperature] = Field(None, description=(
+        "Gas temperature of the cloud with eos.type adiabatic (u = c_v T; the medium is "
+        "hotter by the density contrast); null = 10 K. Other EOS set it themselves"))
 
     @model_validator(mode="after")
     def _check(self):
@@ -767,6 +770,9 @@ class RunConfig(_Model):
                              "mhd.enabled: true, or problem.mass_to_flux: null for no field")
         if prob.medium is not None:
             self._medium_in_equilibrium()
+        if prob.temperature is not None and self.eos.type != "adiabatic":
+            raise ValueError(f"problem.temperature is only used when eos.type is adiabatic (the "
+                             f"{self.eos.type} EOS sets the temperature): remove it")
         if not self.sinks.enabled:
             return
         from .quantity import DENSITY as _D

@@ -172,7 +172,7 @@ class Simulation:
                 p.Bevol[:] = p.Bxyz / p.rho          # the initial conditions' own field
             if self.radiation is not None and self._initial_xi:
                 self.densities()
-                p.xi[:] = self.phys.radiation.initial_xi(p.rho, p.u)
+                p.xi[:] = self.radiation.initial_xi(self)
             self.derivatives(0.0)
             if self.radiation is not None:
                 from ..radiation.stage import derived_fields

@@ -208,5 +208,8 @@ class SinkCoupling(Stage):
         if phys.gravity:
             phi_gas = p.poten - self.poten_sinks if self.poten_sinks.shape[0] == p.n \
                 else p.poten
-        return removed_gas_energy(idx, p.xyz, p.vxyz, p.m, p.h, specific_energy(p, phys),
+        spec = specific_energy(p, phys)
+        if phys.radiation is not None:          # its radiation energy m xi leaves erad too
+            spec = spec + p.xi
+        return removed_gas_energy(idx, p.xyz, p.vxyz, p.m, p.h, spec,
                                   p.rho, B, psi, phi_gas, kernel=phys.kernel)["total"]

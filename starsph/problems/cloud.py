@@ -7,8 +7,10 @@ mass-to-flux ratio mu in units of the critical value (M/Phi)_crit = (c_1/3 pi) s
 (Mouschovias & Spitzer 1976), the barotropic EOS and sink particles.  Optionally the cloud
 sits in a low-density medium filling a periodic cube (Price & Bate 2007; Phantom's
 ``setup_sphereinbox``), in pressure equilibrium through the EOS's warm branch; gravity stays
-isolated.  Solid-body rotation and an azimuthal m-mode perturbation give the Boss &
-Bodenheimer (1979) test of Bate & Burkert (1997).  The report is a column density map with the
+isolated.  With the ideal gas (eos.type adiabatic, e.g. with radiation, Price & Bate 2009) the
+cloud starts at problem.temperature (10 K) and the medium is hotter by the density contrast.
+Solid-body rotation and an azimuthal m-mode perturbation give the Boss & Bodenheimer (1979)
+test of Bate & Burkert (1997).  The report is a column density map with the
 sinks marked.
 """
 from __future__ import annotations
@@ -18,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import FREQUENCY, LENGTH, MASS, to_code
+from .. import constants
+from ..config import FREQUENCY, LENGTH, MASS, TEMPERATURE, to_code
+from ..eos import ADIABATIC
 from ..ics.sphere import sphere_in_box, uniform_field_from_mass_to_flux, uniform_sphere
 from ..ics.turbulence import normalise_to_mach, normalise_to_virial, turbulent_velocities
 from ..particles import ParticleSet
@@ -49,6 +53,7 @@ def initial_conditions(cfg, phys) -> SimState:
                                                       prob.perturbation.amplitude)
     features = ("mhd",) if phys.mhd else ()
     p = ParticleSet.from_arrays(sphere.xyz, sphere.m, sphere.h, features=features)
+    cs2 = isothermal_cs2(prob, phys, units)
     turb = prob.turbulence
     if turb is not None:                             # the cloud moves, the medium is at rest
         xc, mc = sphere.xyz[:, cloud], sphere.m[cloud]
@@ -59,7 +64,7 @@ def initial_conditions(cfg, phys) -> SimState:
             egrav = -0.6 * mass**2 / radius
             v = normalise_to_virial(v, mc, turb.virial_ratio, egrav)
         else:
-            v = normalise_to_mach(v, turb.rms_mach, math.sqrt(phys.polyk), mc)
+            v = normalise_to_mach(v, turb.rms_mach, math.sqrt(cs2), mc)
         p.vxyz[:, cloud] = v
     if prob.rotation is not None:                    # solid body about z, cloud only
         omega = angular_velocity(prob.rotation, mass, radius, units)
@@ -69,13 +74,34 @@ def initial_conditions(cfg, phys) -> SimState:
         b0 = uniform_field_from_mass_to_flux(mass, radius, prob.mass_to_flux)
         direction = np.asarray(prob.field_direction, dtype=float)
         p.Bxyz[:] = (b0 * direction / np.linalg.norm(direction))[:, None]
-    # u is read only by the adiabatic EOS: the medium is hotter by the contrast (P balance)
-    p.u[:] = 1.5 * phys.polyk
+    # u is read only by the adiabatic EOS (u = c_v T = c_s^2/(gamma - 1)): the medium is
+    # hotter by the contrast (pressure balance)
+    p.u[:] = cs2 / (phys.gamma - 1.0) if phys.ieos == ADIABATIC else 1.5 * cs2
     if prob.medium is not None:
         p.u[~cloud] *= prob.medium.density_contrast
     # the first n_cloud particles (iorig) are the cloud's: radiation.boundary.type medium
     header = {"n_cloud": int(np.count_nonzero(cloud))} if prob.medium is not None else {}
     return SimState(particles=p, box=box, header=header)
+
+
+#: Cloud temperature of the ideal gas when problem.temperature is null (Price & Bate 2009).
+DEFAULT_TEMPERATURE = 10.0
+#: Mean molecular weight of an adiabatic cloud without radiation (Phantom's gmw; with
+#: radiation it is radiation.mu).
+DEFAULT_MU = 2.381
+
+
+def isothermal_cs2(prob, phys, units) -> float:
+    """The cloud's isothermal c_s^2 = P/rho in code units: the EOS's c_s0^2 (barotropic,
+    isothermal), or for the ideal gas k_B T/(mu m_H) at problem.temperature (10 K by
+    default) with mu = radiation.mu (or 2.381 without radiation)."""
+    if phys.ieos != ADIABATIC:
+        return phys.polyk
+    T = (DEFAULT_TEMPERATURE if prob.temperature is None
+         else float(to_code(prob.temperature, units, TEMPERATURE)))
+    if phys.radiation is not None:
+        return (phys.gamma - 1.0) * phys.radiation.gas.c_v * T
+    return constants.k_B * T / (DEFAULT_MU * constants.m_H) / float(units.uergg)
 
 
 def angular_velocity(rotation, mass, radius, units) -> float:

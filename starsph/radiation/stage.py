@@ -88,15 +88,21 @@ class RadiationUpdate:
             raise SimulationError("radiation.boundary.type medium: these initial conditions do "
                                   "not mark a medium (only problem cloud with problem.medium "
                                   "does); use radius or none")
+        # particles with iorig >= this are a medium whose gas the update holds (held_gas)
+        self._held_from = (int(sim.state.header[N_CLOUD_KEY]) if b.type == "medium"
+                           else None)
 
     def exchange_limit(self, p) -> float:
-        """dt_exchange min u / |c kappa_P (E - a T^4)| over the particles (inf: no limit)."""
+        """dt_exchange min u / |c kappa_P (E - a T^4)| over the particles whose gas the
+        update changes (all but a held medium, :meth:`held_gas`; inf: no limit)."""
         s = self.setup
         if s.dt_exchange is None or p.n == 0:
             return math.inf
         T = s.gas.temperature(p.u)
         rate = np.abs(s.c_light * s.opacity.planck(p.rho, T) * (p.rho * p.xi - s.a_rad * T ** 4))
         ok = rate > 0.0
+        if self._held_from is not None:
+            ok &= p.iorig < self._held_from
         if not np.any(ok):
             return math.inf
         return float(s.dt_exchange * np.min(p.u[ok] / rate[ok]))
@@ -122,6 +128,24 @@ class RadiationUpdate:
             return np.sum(p.xyz ** 2, axis=0) > b.radius ** 2
         return p.iorig >= int(sim.state.header[N_CLOUD_KEY])
 
+    def held_gas(self, sim):
+        """Mask of the particles whose gas energy the update leaves as it is (None: none):
+        a cloud's medium (boundary ``medium``), which the problem makes hotter than the cloud
+        by the density contrast for pressure equilibrium (Price & Bate 2007) and which would
+        otherwise cool to the ambient temperature and stop holding the cloud."""
+        return self.boundary(sim) if self.setup.boundary.type == "medium" else None
+
+    def initial_xi(self, sim):
+        """xi at the start (:meth:`.config.RadiationSetup.initial_xi`), with the boundary
+        particles already at a T_ambient^4, the value every update holds them at (so that
+        the first update books no jump of a hot medium's radiation into ``eboundary``)."""
+        p = sim.state.particles
+        xi = self.setup.initial_xi(p.rho, p.u)
+        fixed = self.boundary(sim)
+        if fixed is not None:
+            xi[fixed] = self.setup.boundary_energy_density / p.rho[fixed]
+        return xi
+
     def __call__(self, sim, dt: float) -> None:
         p, phys = sim.state.particles, sim.phys
         if sim.tree is None:                    # particles were removed (accretion)
@@ -133,7 +157,15 @@ class RadiationUpdate:
             before = float(np.sum(p.m * (p.u + p.xi)))
             xi = xi.copy()
             xi[fixed] = self.setup.boundary_energy_density / p.rho[fixed]
-        args = (float(dt), offsets, nbrs, p.xyz, p.h, p.m, p.rho, p.omega, p.u, xi, sim.period)
+        held = self.held_gas(sim)
+        u_in = p.u
+        if held is not None:
+            # the held medium enters the solve at the ambient temperature, in equilibrium with
+            # its held E: no exchange there, so its fictitious warm gas neither sets the
+            # Picard iteration's convergence nor the opacity of the boundary particles
+            u_in = p.u.copy()
+            u_in[held] = self.setup.gas.u(self.setup.boundary.temperature)
+        args = (float(dt), offsets, nbrs, p.xyz, p.h, p.m, p.rho, p.omega, u_in, xi, sim.period)
         try:
             u, xi, report = self.fld.step(*args, fixed=fixed)
         except RadiationSolveError as exc:
@@ -149,6 +181,8 @@ class RadiationUpdate:
                     f"radiation solve failed {where}: {exc}; the retry with "
                     f"{self.fallback.solver.ksp_type} failed too: {exc2}") from None
             log.info("radiation: the %s retry converged", self.fallback.solver.ksp_type)
+        if held is not None:                    # the medium's gas keeps its u (held_gas)
+            u[held] = p.u[held]
         p.u[:] = u
         p.xi[:] = xi
         if fixed is not None:
