@@ -191,9 +191,35 @@ class RadiationUpdate:
             # (and the run's drift check) still closes; boundary-free runs book nothing
             book(sim.state.header, "e_boundary", before - float(np.sum(p.m * (p.u + p.xi))))
         self.report = report
+        cs_before = p.cs.copy()
         eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
+        self.courant_after_update(sim, cs_before)
         derived_fields(p, self.setup, sim, (offsets, nbrs))
         self.limit_step(sim)
+
+    def courant_after_update(self, sim, cs_before) -> None:
+        """Shorten the next step of gas the update made hotter: the steps were set by the
+        evaluation before it, with the old sound speed, and the Courant step is
+        C_cour h / v_sig with v_sig ~ c_s, so each particle's dt is scaled by
+        c_s(before) / c_s(after) where that is below 1 (exact when its neighbours heat alike,
+        as in uniform gas); ``state.dt_next`` and, with individual steps, the particle steps
+        that bin the next block follow."""
+        p, st = sim.state.particles, sim.state
+        ratio = np.ones(p.n)
+        hotter = p.cs > cs_before
+        if not np.any(hotter):
+            return
+        ratio[hotter] = cs_before[hotter] / p.cs[hotter]
+        if "individual" in p.features and np.any(p.dt):
+            p.dt[:] = p.dt * ratio
+            st.dt_next = min(st.dt_next, float(p.dt.min()))
+            return
+        dt = getattr(sim.timestep, "dt", None)
+        if dt is not None and dt.shape[0] == p.n:
+            dt[:] = dt * ratio
+            st.dt_next = min(st.dt_next, float(dt.min()))
+        else:
+            st.dt_next = min(st.dt_next, st.dt_next * float(ratio.min()))
 
     def ev_values(self) -> dict:
         r = self.report
