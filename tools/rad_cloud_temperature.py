@@ -20,6 +20,10 @@ optically thick (Masunaga & Inutsuka 2000, ApJ 531, 350; Whitehouse & Bate 2006,
 32).  Docs: docs/radiation.md ("The cloud with radiation").
 
   python tools/rad_cloud_temperature.py RUN [--name NAME] [--png PNG] [--csv CSV] [--all]
+                                        [--compare RUN2 ...]
+
+``--compare`` adds the binned median of other runs (same --name) to the figure and prints their
+crossings, e.g. the same cloud at another resolution.
 """
 from __future__ import annotations
 
@@ -102,6 +106,8 @@ def main(argv=None) -> int:
     ap.add_argument("--png", type=pathlib.Path, default=None)
     ap.add_argument("--csv", type=pathlib.Path, default=None)
     ap.add_argument("--all", action="store_true", help="also snapshots after the first sink")
+    ap.add_argument("--compare", type=pathlib.Path, nargs="*", default=[],
+                    help="other runs whose binned median is drawn and whose crossings are printed")
     args = ap.parse_args(argv)
 
     rho, T, track, units, header, nsnap = collect(args.run, args.name, args.all)
@@ -116,6 +122,12 @@ def main(argv=None) -> int:
     for preset, label, _, _ in CURVES:
         table = BarotropicTable.from_preset(preset, units, temperature=T0)
         rows.append((label, grid, table.temperature(grid / units.udens)))
+    others = []
+    for run in args.compare:
+        r2, t2, _, _, _, n2 = collect(run, args.name, args.all)
+        m2 = binned_median(r2, t2)
+        others.append((run, m2))
+        rows.append((f"{run.name} (binned median, {n2} snapshots)", m2[:, 0], m2[:, 1]))
     for label, r, t in rows:
         c15, c2 = crossing(r, t, 1.5 * T0), crossing(r, t, 2.0 * T0)
         print(f"  {label:48s} T = 1.5 T0 at {c15:.3g} g/cm3, 2 T0 at {c2:.3g} g/cm3")
@@ -143,9 +155,13 @@ def main(argv=None) -> int:
         im = ax.pcolormesh(10 ** xe, 10 ** ye, hist.T, norm=LogNorm(vmin=1), cmap="Greys",
                            shading="flat")
         fig.colorbar(im, ax=ax, label="particle samples")
-        for (preset, label, color, ls), (_, r, t) in zip(CURVES, rows[1:]):
+        for (preset, label, color, ls), (_, r, t) in zip(CURVES, rows[1:1 + len(CURVES)]):
             ax.plot(r, t, color=color, ls=ls, lw=1.5, label=label)
-        ax.plot(med[:, 0], med[:, 1], "o", color="C0", ms=3.5, label="median of the run")
+        ax.plot(med[:, 0], med[:, 1], "o", color="C0", ms=3.5,
+                label=f"median of {args.run.name}")
+        for k, (run, m2) in enumerate(others):
+            ax.plot(m2[:, 0], m2[:, 1], "s", mfc="none", color=f"C{4 + k}", ms=4,
+                    label=f"median of {run.name}")
         ax.plot(track[:, 1], track[:, 2], "-", color="C3", lw=1.0,
                 label="densest particle per snapshot")
         r_ad = np.geomspace(1e-13, grid[-1], 20)
