@@ -175,7 +175,8 @@ class BoundaryConfig(_Model):
         "Which particles are held at the ambient radiation temperature (fixed rows of the "
         "implicit solve; cf. Bate 2009, MNRAS 392, 1363, for clouds): none (the edge of the "
         "gas is insulating: no particle, no flux; right for periodic boxes), medium (the "
-        "particles of problem.medium), radius (every particle farther than radius from the "
+        "particles of problem.medium, whose warm gas keeps its energy for pressure "
+        "balance), radius (every particle farther than radius from the "
         "origin, a cloud's centre)"))
     radius: Optional[PositiveLength] = Field(None, description=(
         "Boundary radius, for type radius only (e.g. '0.05 pc')"))

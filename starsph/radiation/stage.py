@@ -7,8 +7,11 @@ dt_block), it builds the CSR neighbour lists on the tree of the last evaluation
 (:func:`starsph.tree.neighbours.neighbour_lists`), advances u and xi = E/rho by backward Euler
 (:class:`.implicit.ImplicitFLD`: diffusion plus gas-radiation exchange, Whitehouse & Bate 2004,
 MNRAS 350, 1078; Whitehouse, Bate & Monaghan 2005, MNRAS 364, 1367), writes them back and
-re-evaluates the pressure and sound speed of the new u.  Boundary particles
-(``radiation.boundary``) have E held at a T_ambient^4.  A solve PETSc or the Picard iteration
+re-evaluates the pressure and sound speed of the new u, shortening the next step of gas that
+got hotter by c_s(before)/c_s(after) (the step was set with the old sound speed).  Boundary
+particles (``radiation.boundary``) have E held at a T_ambient^4 from the start; a cloud's
+medium (``medium``) also keeps its warm gas energy, which holds the cloud in pressure
+balance, and enters the solve at T_ambient (no exchange there).  A solve PETSc or the Picard iteration
 cannot converge is retried once with the fallback Krylov method (``radiation.solver.
 fallback_ksp_type``); if that fails too the run stops with a :class:`SimulationError` naming
 PETSc's reason, and the driver keeps the last good snapshot.
