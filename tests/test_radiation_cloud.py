@@ -153,3 +153,15 @@ def test_next_step_uses_the_sound_speed_after_the_update():
     sim.derivatives(0.0)
     assert after == pytest.approx(sim.state.dt_next, rel=1e-12)
     assert after < dt0 / 100.0
+
+
+def test_gas_without_a_temperature_is_refused_by_name(monkeypatch):
+    """Initial conditions with u = 0 (a cloud built before problem.temperature existed had
+    u = 1.5 polyk = 0 with the adiabatic EOS) stop with a message naming the cause instead of
+    PETSc's DIVERGED_NANORINF after the first update."""
+    from starsph.integrate import SimulationError
+    from starsph.problems import cloud
+    monkeypatch.setattr(cloud, "isothermal_cs2", lambda prob, phys, units: 0.0)
+    sim = driver.new_simulation(cloud_config("problem.n=400", "sinks.enabled=false"))
+    with pytest.raises(SimulationError, match="start with u <= 0"):
+        sim.initialise()

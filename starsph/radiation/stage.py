@@ -143,6 +143,13 @@ class RadiationUpdate:
         particles already at a T_ambient^4, the value every update holds them at (so that
         the first update books no jump of a hot medium's radiation into ``eboundary``)."""
         p = sim.state.particles
+        bad = ~(p.u > 0.0) | ~np.isfinite(p.u)
+        if np.any(bad):
+            raise SimulationError(
+                f"radiation: {np.count_nonzero(bad)} particle(s) start with u <= 0 (T = 0 K, "
+                f"e.g. iorig {int(p.iorig[np.flatnonzero(bad)[0]])}): the initial conditions "
+                "give the gas no temperature, and a T^4 and the opacity need one (problem cloud: "
+                "problem.temperature)")
         xi = self.setup.initial_xi(p.rho, p.u)
         fixed = self.boundary(sim)
         if fixed is not None:
