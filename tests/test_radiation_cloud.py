@@ -66,7 +66,7 @@ def test_problem_temperature_is_refused_with_the_barotropic_eos():
 
 @pytest.fixture(scope="module")
 def collapse(tmp_path_factory):
-    """400 cloud particles (+ 193 in the medium), no sinks, to 0.1185 Myr (1.4 t_ff)."""
+    """400 cloud particles (+ 240 in the medium), no sinks, to 0.1185 Myr (1.4 t_ff)."""
     cfg = cloud_config("name=rc", "problem.n=400", "sinks.enabled=false",
                        "time.t_end=0.1185 Myr", "time.dt_output=0.1185 Myr")
     out = tmp_path_factory.mktemp("radcloud")
@@ -75,13 +75,14 @@ def collapse(tmp_path_factory):
 
 
 def test_radiation_cloud_collapse_heats_the_dense_gas_only(collapse):
-    """The collapse to rho_max = 6.5e-14 g/cm3 through 280 implicit updates: the densest gas
-    is at 27 K (the barotropic phantom_ieos8 law, isothermal to 1e-14 g/cm3 then T ~ rho^0.4,
-    gives 23 K there), the cloud's gas below 1e-17 g/cm3 has a median of 10.17 K and a
+    """The collapse to rho_max = 6.5e-14 g/cm3 through 279 implicit updates: the 12 cloud
+    particles above 3e-14 g/cm3 are at 26.4 to 27.5 K (the barotropic phantom_ieos8 law,
+    isothermal to 1e-14 g/cm3 then T ~ rho^0.4, gives 21 K at 6.5e-14), the cloud's gas below 1e-17 g/cm3 has a median of 10.17 K and a
     maximum of 10.8 K (viscous heating it radiates away).  Asserted: every cloud particle
     above 3e-14 g/cm3 above 20 K, the median below 1e-17 g/cm3 within 0.3 K and every
     particle there within 1.5 K of 10 K.  The medium (the radiation boundary) keeps its warm
-    gas, about 300 K, for pressure balance: its median stays above 100 K."""
+    gas, 300 K at the start, for pressure balance: its median is 275 K at the end; asserted
+    above 100 K (it would be 10 K had the update cooled it)."""
     cfg, out = collapse
     s = load_snapshot(find_snapshots(out, cfg.name)[-1])
     rho = np.asarray(s["rho"]) * s.units.udens
@@ -97,9 +98,9 @@ def test_radiation_cloud_collapse_heats_the_dense_gas_only(collapse):
 
 def test_radiation_cloud_energy_budget_closes(collapse):
     """ebudget (etot + eaccreted + edissip + eboundary) against its first row, relative to
-    the scale max(|E_pot|, E_kin + E_th + E_rad) of the run: measured 1.7e-5 at worst
-    (the leapfrog's error: etot itself falls by 788 code units, 0.38 of the scale, into the
-    boundary); asserted < 1e-4.  The radiation starts at a (10 K)^4 everywhere (the cloud
+    the scale max(|E_pot|, E_kin + E_th + E_rad) of the run: measured 1.6e-5 at worst
+    (etot itself falls by 788 code units, 0.34 of the scale, into the boundary); asserted
+    < 1e-4.  The radiation starts at a (10 K)^4 everywhere (the cloud
     at its gas temperature, the medium at the boundary's): erad(0) = sum m a (10 K)^4 / rho
     to the .ev file's 11 digits.  Every update converged (radpicard > 0 in every row after the first)."""
     cfg, out = collapse
