@@ -77,12 +77,12 @@ def collapse(tmp_path_factory):
 def test_radiation_cloud_collapse_heats_the_dense_gas_only(collapse):
     """The collapse to rho_max = 6.5e-14 g/cm3 through 279 implicit updates: the 12 cloud
     particles above 3e-14 g/cm3 are at 26.4 to 27.5 K (the barotropic phantom_ieos8 law,
-    isothermal to 1e-14 g/cm3 then T ~ rho^0.4, gives 21 K at 6.5e-14), the cloud's gas below 1e-17 g/cm3 has a median of 10.17 K and a
-    maximum of 10.8 K (viscous heating it radiates away).  Asserted: every cloud particle
-    above 3e-14 g/cm3 above 20 K, the median below 1e-17 g/cm3 within 0.3 K and every
-    particle there within 1.5 K of 10 K.  The medium (the radiation boundary) keeps its warm
-    gas, 300 K at the start, for pressure balance: its median is 275 K at the end; asserted
-    above 100 K (it would be 10 K had the update cooled it)."""
+    isothermal to 1e-14 g/cm3 then T ~ rho^0.4, gives 21 K at 6.5e-14); the cloud's gas
+    below 1e-17 g/cm3 has a median of 10.17 K and a maximum of 10.8 K.  Asserted: every
+    cloud particle above 3e-14 g/cm3 above 20 K, the median below 1e-17 g/cm3 within 0.3 K
+    and every particle there within 1.5 K of 10 K.  The medium (the radiation boundary)
+    keeps its warm gas, 300 K at the start, for pressure balance: its median is 275 K at the
+    end; asserted above 100 K (it would be 10 K had the update cooled it)."""
     cfg, out = collapse
     s = load_snapshot(find_snapshots(out, cfg.name)[-1])
     rho = np.asarray(s["rho"]) * s.units.udens
@@ -100,9 +100,10 @@ def test_radiation_cloud_energy_budget_closes(collapse):
     """ebudget (etot + eaccreted + edissip + eboundary) against its first row, relative to
     the scale max(|E_pot|, E_kin + E_th + E_rad) of the run: measured 1.6e-5 at worst
     (etot itself falls by 788 code units, 0.34 of the scale, into the boundary); asserted
-    < 1e-4.  The radiation starts at a (10 K)^4 everywhere (the cloud
-    at its gas temperature, the medium at the boundary's): erad(0) = sum m a (10 K)^4 / rho
-    to the .ev file's 11 digits.  Every update converged (radpicard > 0 in every row after the first)."""
+    < 1e-4.  The radiation starts at a (10 K)^4 everywhere (the cloud at its gas
+    temperature, the medium at the boundary's): erad(0) = sum m a (10 K)^4 / rho to the .ev
+    file's 11 digits.  Every update converged (radpicard > 0 in every row after the
+    first)."""
     cfg, out = collapse
     ev = read_ev(out / f"{cfg.name}01.ev")
     scale = np.max(np.maximum(np.abs(ev["epot"]), ev["ekin"] + ev["etherm"] + ev["erad"]))

@@ -45,9 +45,11 @@ CURVES = (("phantom_ieos8", "barotropic phantom_ieos8 / price_bate_2008 (1e-14)"
 def collect(run: pathlib.Path, name: str | None, every: bool):
     """(rho [g/cm3], T [K]) of the cloud particles of every snapshot used, the densest
     particle's (time [Myr], rho, T) per snapshot, the run's units, header and T0."""
-    snaps = find_snapshots(run, name) if name else sorted(run.glob("*_[0-9][0-9][0-9][0-9][0-9].h5"))
+    snaps = (find_snapshots(run, name) if name
+             else sorted(run.glob("*_[0-9][0-9][0-9][0-9][0-9].h5")))
     if not snaps:
-        raise SystemExit(f"{run}: no snapshots found (give --name if the folder holds several runs)")
+        raise SystemExit(f"{run}: no snapshots found (give --name if the folder holds "
+                         "several runs)")
     rho_all, T_all, track = [], [], []
     first = load_snapshot(snaps[0])
     try:

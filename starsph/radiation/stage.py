@@ -11,10 +11,10 @@ re-evaluates the pressure and sound speed of the new u, shortening the next step
 got hotter by c_s(before)/c_s(after) (the step was set with the old sound speed).  Boundary
 particles (``radiation.boundary``) have E held at a T_ambient^4 from the start; a cloud's
 medium (``medium``) also keeps its warm gas energy, which holds the cloud in pressure
-balance, and enters the solve at T_ambient (no exchange there).  A solve PETSc or the Picard iteration
-cannot converge is retried once with the fallback Krylov method (``radiation.solver.
-fallback_ksp_type``); if that fails too the run stops with a :class:`SimulationError` naming
-PETSc's reason, and the driver keeps the last good snapshot.
+balance, and enters the solve at T_ambient (no exchange there).  A solve PETSc or the
+Picard iteration cannot converge is retried once with the fallback Krylov method
+(``radiation.solver.fallback_ksp_type``); if that fails too the run stops with a
+:class:`SimulationError` naming PETSc's reason, and the driver keeps the last good snapshot.
 
 Not implemented yet: the radiation force -lambda grad E / rho (``radiation.radiation_force``
 is refused) and the work term grad v : P of the radiation energy equation, so xi = E/rho is
