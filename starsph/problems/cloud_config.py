@@ -8,7 +8,8 @@ from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
-from ..config.base import PositiveFrequency, PositiveLength, PositiveMass, _Model
+from ..config.base import (PositiveFrequency, PositiveLength, PositiveMass, PositiveTemperature,
+                           _Model)
 from ..config.quantity import DENSITY, LENGTH, MASS, to_code
 from ..units import CodeUnits
 from . import ProblemSpec
@@ -101,6 +102,9 @@ class CloudProblem(_Model):
     medium: Optional[MediumConfig] = Field(None, description=(
         "Low-density medium in a periodic cube around the cloud (needed with a magnetic "
         "field, which otherwise ends at a free surface); null = vacuum"))
+    temperature: Optional[PositiveTemperature] = Field(None, description=(
+        "Gas temperature of the cloud with eos.type adiabatic (u = c_v T; the medium is "
+        "hotter by the density contrast); null = 10 K. Other EOS set it themselves"))
 
     @model_validator(mode="after")
     def _check(self):
@@ -127,6 +131,9 @@ def check_run(run) -> None:
                          "mhd.enabled: true, or problem.mass_to_flux: null for no field")
     if prob.medium is not None:
         _medium_in_equilibrium(run)
+    if prob.temperature is not None and run.eos.type != "adiabatic":
+        raise ValueError(f"problem.temperature is only used when eos.type is adiabatic (the "
+                         f"{run.eos.type} EOS sets the temperature): remove it")
     if not run.sinks.enabled:
         return
     rho0 = prob.density(units)

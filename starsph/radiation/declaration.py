@@ -52,18 +52,18 @@ def _attach(sim):
 
         def __init__(self, sim):
             p = sim.state.particles
-            self.initial_xi = "radiation" not in p.features
-            if self.initial_xi:
+            self.fresh_xi = "radiation" not in p.features
+            if self.fresh_xi:
                 p.add_feature("radiation")
             if "temperature" not in p.features:
                 p.add_feature("temperature")
             super().__init__(sim)
 
         def start(self, sim):
-            if self.initial_xi:
+            if self.fresh_xi:
                 p = sim.state.particles
                 sim.densities()
-                p.xi[:] = sim.phys.radiation.initial_xi(p.rho, p.u)
+                p.xi[:] = self.initial_xi(sim)
 
         def started(self, sim):
             from .stage import derived_fields
@@ -71,7 +71,7 @@ def _attach(sim):
             self.limit_step(sim)
 
         def restarted(self, sim):
-            if self.initial_xi:
+            if self.fresh_xi:
                 from ..integrate.errors import SimulationError
                 raise SimulationError("radiation.enabled is true but the snapshot has no "
                                       "radiation field (xi): radiation cannot be switched on at "

@@ -7,11 +7,14 @@ dt_block), it builds the CSR neighbour lists on the tree of the last evaluation
 (:func:`starsph.tree.neighbours.neighbour_lists`), advances u and xi = E/rho by backward Euler
 (:class:`.implicit.ImplicitFLD`: diffusion plus gas-radiation exchange, Whitehouse & Bate 2004,
 MNRAS 350, 1078; Whitehouse, Bate & Monaghan 2005, MNRAS 364, 1367), writes them back and
-re-evaluates the pressure and sound speed of the new u.  Boundary particles
-(``radiation.boundary``) have E held at a T_ambient^4.  A solve PETSc or the Picard iteration
-cannot converge is retried once with the fallback Krylov method (``radiation.solver.
-fallback_ksp_type``); if that fails too the run stops with a :class:`SimulationError` naming
-PETSc's reason, and the driver keeps the last good snapshot.
+re-evaluates the pressure and sound speed of the new u, shortening the next step of gas that
+got hotter by c_s(before)/c_s(after) (the step was set with the old sound speed).  Boundary
+particles (``radiation.boundary``) have E held at a T_ambient^4 from the start; a cloud's
+medium (``medium``) also keeps its warm gas energy, which holds the cloud in pressure
+balance, and enters the solve at T_ambient (no exchange there).  A solve PETSc or the
+Picard iteration cannot converge is retried once with the fallback Krylov method
+(``radiation.solver.fallback_ksp_type``); if that fails too the run stops with a
+:class:`SimulationError` naming PETSc's reason, and the driver keeps the last good snapshot.
 
 Not implemented yet: the radiation force -lambda grad E / rho (``radiation.radiation_force``
 is refused) and the work term grad v : P of the radiation energy equation, so xi = E/rho is
@@ -88,15 +91,21 @@ class RadiationUpdate:
             raise SimulationError("radiation.boundary.type medium: these initial conditions do "
                                   "not mark a medium (only problem cloud with problem.medium "
                                   "does); use radius or none")
+        # particles with iorig >= this are a medium whose gas the update holds (held_gas)
+        self._held_from = (int(sim.state.header[N_CLOUD_KEY]) if b.type == "medium"
+                           else None)
 
     def exchange_limit(self, p) -> float:
-        """dt_exchange min u / |c kappa_P (E - a T^4)| over the particles (inf: no limit)."""
+        """dt_exchange min u / |c kappa_P (E - a T^4)| over the particles whose gas the
+        update changes (all but a held medium, :meth:`held_gas`; inf: no limit)."""
         s = self.setup
         if s.dt_exchange is None or p.n == 0:
             return math.inf
         T = s.gas.temperature(p.u)
         rate = np.abs(s.c_light * s.opacity.planck(p.rho, T) * (p.rho * p.xi - s.a_rad * T ** 4))
         ok = rate > 0.0
+        if self._held_from is not None:
+            ok &= p.iorig < self._held_from
         if not np.any(ok):
             return math.inf
         return float(s.dt_exchange * np.min(p.u[ok] / rate[ok]))
@@ -122,6 +131,31 @@ class RadiationUpdate:
             return np.sum(p.xyz ** 2, axis=0) > b.radius ** 2
         return p.iorig >= int(sim.state.header[N_CLOUD_KEY])
 
+    def held_gas(self, sim):
+        """Mask of the particles whose gas energy the update leaves as it is (None: none):
+        a cloud's medium (boundary ``medium``), which the problem makes hotter than the cloud
+        by the density contrast for pressure equilibrium (Price & Bate 2007) and which would
+        otherwise cool to the ambient temperature and stop holding the cloud."""
+        return self.boundary(sim) if self.setup.boundary.type == "medium" else None
+
+    def initial_xi(self, sim):
+        """xi at the start (:meth:`.config.RadiationSetup.initial_xi`), with the boundary
+        particles already at a T_ambient^4, the value every update holds them at (so that
+        the first update books no jump of a hot medium's radiation into ``eboundary``)."""
+        p = sim.state.particles
+        bad = ~(p.u > 0.0) | ~np.isfinite(p.u)
+        if np.any(bad):
+            raise SimulationError(
+                f"radiation: {np.count_nonzero(bad)} particle(s) start with u <= 0 (T = 0 K, "
+                f"e.g. iorig {int(p.iorig[np.flatnonzero(bad)[0]])}): the initial conditions "
+                "give the gas no temperature, and a T^4 and the opacity need one (problem cloud: "
+                "problem.temperature)")
+        xi = self.setup.initial_xi(p.rho, p.u)
+        fixed = self.boundary(sim)
+        if fixed is not None:
+            xi[fixed] = self.setup.boundary_energy_density / p.rho[fixed]
+        return xi
+
     def __call__(self, sim, dt: float) -> None:
         p, phys = sim.state.particles, sim.phys
         if sim.tree is None:                    # particles were removed (accretion)
@@ -133,7 +167,15 @@ class RadiationUpdate:
             before = float(np.sum(p.m * (p.u + p.xi)))
             xi = xi.copy()
             xi[fixed] = self.setup.boundary_energy_density / p.rho[fixed]
-        args = (float(dt), offsets, nbrs, p.xyz, p.h, p.m, p.rho, p.omega, p.u, xi, sim.period)
+        held = self.held_gas(sim)
+        u_in = p.u
+        if held is not None:
+            # the held medium enters the solve at the ambient temperature, in equilibrium with
+            # its held E: no exchange there, so its fictitious warm gas neither sets the
+            # Picard iteration's convergence nor the opacity of the boundary particles
+            u_in = p.u.copy()
+            u_in[held] = self.setup.gas.u(self.setup.boundary.temperature)
+        args = (float(dt), offsets, nbrs, p.xyz, p.h, p.m, p.rho, p.omega, u_in, xi, sim.period)
         try:
             u, xi, report = self.fld.step(*args, fixed=fixed)
         except RadiationSolveError as exc:
@@ -149,6 +191,8 @@ class RadiationUpdate:
                     f"radiation solve failed {where}: {exc}; the retry with "
                     f"{self.fallback.solver.ksp_type} failed too: {exc2}") from None
             log.info("radiation: the %s retry converged", self.fallback.solver.ksp_type)
+        if held is not None:                    # the medium's gas keeps its u (held_gas)
+            u[held] = p.u[held]
         p.u[:] = u
         p.xi[:] = xi
         if fixed is not None:
@@ -157,9 +201,35 @@ class RadiationUpdate:
             # (and the run's drift check) still closes; boundary-free runs book nothing
             book(sim.state.header, "e_boundary", before - float(np.sum(p.m * (p.u + p.xi))))
         self.report = report
+        cs_before = p.cs.copy()
         eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
+        self.courant_after_update(sim, cs_before)
         derived_fields(p, self.setup, sim, (offsets, nbrs))
         self.limit_step(sim)
+
+    def courant_after_update(self, sim, cs_before) -> None:
+        """Shorten the next step of gas the update made hotter: the steps were set by the
+        evaluation before it, with the old sound speed, and the Courant step is
+        C_cour h / v_sig with v_sig ~ c_s, so each particle's dt is scaled by
+        c_s(before) / c_s(after) where that is below 1 (exact when its neighbours heat alike,
+        as in uniform gas); ``state.dt_next`` and, with individual steps, the particle steps
+        that bin the next block follow."""
+        p, st = sim.state.particles, sim.state
+        ratio = np.ones(p.n)
+        hotter = p.cs > cs_before
+        if not np.any(hotter):
+            return
+        ratio[hotter] = cs_before[hotter] / p.cs[hotter]
+        if "individual" in p.features and np.any(p.dt):
+            p.dt[:] = p.dt * ratio
+            st.dt_next = min(st.dt_next, float(p.dt.min()))
+            return
+        dt = getattr(sim.timestep, "dt", None)
+        if dt is not None and dt.shape[0] == p.n:
+            dt[:] = dt * ratio
+            st.dt_next = min(st.dt_next, float(dt.min()))
+        else:
+            st.dt_next = min(st.dt_next, st.dt_next * float(ratio.min()))
 
     def ev_values(self) -> dict:
         r = self.report
