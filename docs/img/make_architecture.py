@@ -69,13 +69,13 @@ def main() -> None:
     cli = box(ax, 0.02, 0.80, 0.14, 0.125, "cli.py",
               "starsph new | run | info\n| bench (bench.py)", C_ENTRY)
     cfg = box(ax, 0.195, 0.80, 0.19, 0.125, "config/",
-              "pydantic RunConfig (schema.py)\nunit-aware quantities\ncommented YAML, --set, restart",
+              "RunConfig (schema.py) from the\nproblems and declared physics\nunits, commented YAML, --set",
               C_ENTRY)
     phys = box(ax, 0.42, 0.80, 0.165, 0.125, "physics.py + units.py",
                "Physics: every parameter\nin code units (G = 1, mu_0 = 1)",
                C_ENTRY)
     prob = box(ax, 0.62, 0.80, 0.15, 0.125, "problems/",
-               "initial conditions\n+ report figures\nics/  exact/  render/", C_SETUP)
+               "initial conditions, config\nmodels, report figures\nics/  exact/  render/", C_SETUP)
     drv = box(ax, 0.815, 0.80, 0.165, 0.125, "driver.py",
               "time loop to each output\nsnapshots, .ev rows, checks\nrestart, report", C_ENTRY)
 
@@ -143,11 +143,13 @@ def main() -> None:
                 "state.py: SimState (time, step, dt_next, box, header)\n"
                 "particles.py: ParticleSet, structure of arrays\n"
                 "sinks/sinkset.py: SinkSet\n\n"
-                "fields.py: the field registry\n(name, Phantom and GADGET names, units,\n"
-                "dtype on disk, needed for restart?)", C_STATE, body_size=8.2)
+                "fields.py: the field registry (name, Phantom and\n"
+                "GADGET names, units, dtype, restart?), SINK_COLUMNS\n"
+                "physics_registry.py: each physics' declaration\n"
+                "(section, fields, stages, pairs, constraints, .ev)", C_STATE, body_size=8.2)
     # -- files (bottom right) ------------------------------------------------------------
     io = box(ax, 0.40, 0.05, 0.58, 0.205, "io/ and the run directory",
-             "io/snapshot.py: <name>_NNNNN.h5, one file, two views of the same data:\n"
+             "io/ writer, restart, api: <name>_NNNNN.h5, one file, two views of the same data:\n"
              "Phantom-style /header, /particles, /sinks  +  GADGET-style /Header, /Units,\n"
              "/PartType0, /PartType5 (hard links to the same datasets)\n"
              "+ /starsph_state (step, dt_next, box, resolved config): each snapshot is a\n"
