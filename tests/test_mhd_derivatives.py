@@ -205,6 +205,46 @@ def test_cleaning_speed_in_converging_gas():
     assert np.all(dt <= sim.phys.c_cour * p.h / ch * (1 + 1e-12))
 
 
+def compressed_divergence(overclean, compression, t_end=1.2):
+    """Isothermal lattice converging on x = 0 (v_x = -0.1 sin kx) with B = (0.01 + 1e-3 sin kx,
+    0, 0.02): a div B wave in a flow that compresses it.  Returns the density growth and, for
+    the particles within 0.1 of x = 0, the median of (div B/rho) at t_end over its start."""
+    sim, _ = lattice_state(ieos=1, polyk=1e-4, overclean=overclean, clean_compression=compression,
+                           clean_sigma=1.0)
+    p = sim.state.particles
+    p.vxyz[0] = -0.1 * np.sin(K * p.xyz[0])
+    sim.densities()
+    B = np.zeros_like(p.xyz)
+    B[0], B[2] = 0.01 + 1e-3 * np.sin(K * p.xyz[0]), 0.02
+    p.Bevol[:] = B / p.rho
+    sim.initialise()
+    p = sim.state.particles
+    start = dict(zip(p.iorig, p.divB / p.rho))
+    rho0 = p.rho.max()
+    while sim.state.time < t_end:
+        sim.step(min(sim.state.dt_next, t_end - sim.state.time))
+    p = sim.state.particles
+    near = np.abs((p.xyz[0] + 0.5) % 1.0 - 0.5) < 0.1
+    ratio = p.divB / p.rho / np.array([start[i] for i in p.iorig])
+    return p.rho.max() / rho0, float(np.median(ratio[near]))
+
+
+def test_compression_amplifies_div_b_and_the_compression_term_cleans_it():
+    """The induction equation SPMHD solves carries div B/rho with the gas (Powell et al. 1999),
+    so compression multiplies div B by the density increase.  Without cleaning, div B/rho near
+    x = 0 stays within 8 % of its start (median) while rho grows 2.6 times.  Cleaning at the
+    fast speed (c_h/h = 0.2, against a compression rate of 0.63) removes 4 % of it; with the
+    compression term (c_h/h >= 1.3) 38 %: the case of the infall onto sinks
+    (docs/divb_near_sinks.md)."""
+    growth, none = compressed_divergence(0.0, 0.0)
+    assert growth > 2.5                                     # measured 2.62
+    assert abs(none - 1.0) < 0.1, none                      # measured 1.077
+    _, fast = compressed_divergence(1.0, 0.0)
+    _, compressive = compressed_divergence(1.0, 2.0)
+    assert fast > 0.95 * none, (fast, none)                 # measured 1.029
+    assert compressive < 0.7 * none, (compressive, none)    # measured 0.668 (0.62 of none)
+
+
 def test_parabolic_cleaning_only_removes_energy():
     sim, _ = lattice_state(ncell=8, clean_sigma=1.0)
     p = random_state(sim)
