@@ -2,7 +2,8 @@
 
 A particle's step is the smallest of them (Price et al. 2018, PASA 35, e031, section 2.3):
 ``Courant`` C_cour h/v_sig, with v_sig the largest signal speed over its neighbours (the fast
-magnetosonic speed with MHD, so that the cleaning wave, c_h = overclean times it, is resolved),
+magnetosonic speed with MHD, and at least the cleaning speed c_h, so that the cleaning wave
+is resolved),
 and ``force`` C_force sqrt(h/|a|), both computed inside the force loop; ``sink`` C_force
 sqrt(h/|a_sink|) on the sinks' pull; ``dt_max`` the configured ceiling.  A physics that
 declares itself (:mod:`starsph.physics_registry`) adds its constraints through its declaration
