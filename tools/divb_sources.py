@@ -40,11 +40,13 @@ def cubic_weight(q):
     return np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2, 0.25 * (2 - q)**3, 0.0))
 
 
-def fitted_divergence(x, F, h, idx, box_side=None, order=1):
+def fitted_divergence(x, F, h, idx, box_side=None, order=1, tree=None):
     """div F at particles ``idx`` from a weighted least-squares fit of F (N, 3) over the
     neighbours within 2h (a constant plus linear, or plus quadratic, terms in the offsets).
-    ``box_side``: periodic cube of that side (x in [0, side)), else open."""
-    tree = cKDTree(x, boxsize=box_side)
+    ``box_side``: periodic cube of that side (x in [0, side)), else open; ``tree``: a cKDTree
+    of ``x`` with that box, built here if not given."""
+    if tree is None:
+        tree = cKDTree(x, boxsize=box_side)
     out = np.full(len(idx), np.nan)
     for k, a in enumerate(idx):
         nb = np.asarray(tree.query_ball_point(x[a], 2.0 * h[a]))
@@ -101,6 +103,7 @@ def diagnose(path, shell_edges=(1.0, 2.0, 4.0), compression=None):
     if box is not None and all(box.periodic):
         side = float(box.hi[0] - box.lo[0])
         x = (xyz - np.asarray(box.lo)) % side
+    tree = cKDTree(x, boxsize=side)
     rows = []
     for lo, hi in zip(shell_edges[:-1], shell_edges[1:]):
         idx = np.where((d >= lo) & (d < hi))[0]
@@ -112,7 +115,7 @@ def diagnose(path, shell_edges=(1.0, 2.0, 4.0), compression=None):
                "engine_same_sign": float(np.mean(np.sign(p.divB[o][idx]) == np.sign(b_r[idx])))}
         div1 = None
         for order in (1, 2):
-            div = fitted_divergence(x, B, h, idx, side, order)
+            div = fitted_divergence(x, B, h, idx, side, order, tree)
             ok = np.isfinite(div)
             row[f"fit{order}"] = float(np.mean(h[idx][ok] * np.abs(div[ok]) / bmag[ok]))
             row[f"fit{order}_same_sign"] = float(np.mean(np.sign(div[ok]) == np.sign(b_r[idx][ok])))
@@ -120,7 +123,7 @@ def diagnose(path, shell_edges=(1.0, 2.0, 4.0), compression=None):
                 div1 = div
         for name, rate in (("induction", rate_ideal), ("cleaning", rate_clean - rate_ideal),
                            ("resistivity", rate_all - rate_clean)):
-            ddiv = fitted_divergence(x, rate, h, idx, side, 1)
+            ddiv = fitted_divergence(x, rate, h, idx, side, 1, tree)
             ok = np.isfinite(ddiv) & np.isfinite(div1)
             per_clean = h[idx][ok] * np.abs(ddiv[ok]) / bmag[ok] * h[idx][ok] / ch[idx][ok]
             row[name] = float(np.mean(per_clean))
