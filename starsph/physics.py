@@ -57,20 +57,9 @@ class Physics:
     # self-gravity (gravity/)
     gravity: bool = False
     theta: float = 0.5
-    # sink particles (sinks/)
-    sinks: bool = False
-    rho_crit: float = math.inf
-    r_acc: float = 0.0
-    r_crit: float = 0.0
-    f_acc: float = 0.8
-    h_soft_sinkgas: float = 0.0
-    h_soft_sinksink: float = 0.0
-    sink_thermal: str = "virial"
-    sink_magnetic: bool = False
-    merge_radius: float = 0.0                 # 0: sinks never merge
-    merge_radius_uncond: float = 0.0
     # the self-declaring physics (starsph.physics_registry): (name, code-unit parameters) of
-    # those enabled, read as phys.<name> (None when disabled)
+    # those enabled, read as phys.<name> (None when disabled): sinks (sinks.config.SinkParams),
+    # radiation
     declared: tuple = ()
 
     def __getattr__(self, name):
@@ -145,24 +134,9 @@ class Physics:
             eos_kwargs = dict(baro_breaks=tuple(table.rho_breaks), baro_gammas=tuple(table.gammas),
                               baro_Ks=tuple(table.Ks), baro_form=int(table.form_id), mu=table.mu,
                               polyk=table.cs0**2)
-        sink_kwargs = {}
-        if cfg.sinks.enabled:
-            from .config import DENSITY, LENGTH
-            sc = cfg.sinks
-            r_acc = to_code(sc.r_acc, units, LENGTH)
-            sink_kwargs = dict(
-                sinks=True, rho_crit=to_code(sc.rho_crit, units, DENSITY), r_acc=r_acc,
-                r_crit=2.0 * r_acc if sc.r_crit is None else to_code(sc.r_crit, units, LENGTH),
-                f_acc=sc.f_acc, h_soft_sinkgas=to_code(sc.h_soft_sinkgas, units, LENGTH),
-                h_soft_sinksink=to_code(sc.h_soft_sinksink, units, LENGTH),
-                sink_thermal=sc.thermal_term, sink_magnetic=sc.magnetic_support,
-                merge_radius=(0.0 if sc.merge_radius is None
-                              else to_code(sc.merge_radius, units, LENGTH)),
-                merge_radius_uncond=(0.0 if sc.merge_radius_unconditional is None
-                                     else to_code(sc.merge_radius_unconditional, units, LENGTH)))
         declared = tuple((d.name, d.params(cfg, units)) for d in declarations()
                          if getattr(cfg, d.name).enabled and d.params is not None)
-        return cls(**mhd_kwargs, **eos_kwargs, **sink_kwargs, declared=declared, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
+        return cls(**mhd_kwargs, **eos_kwargs, declared=declared, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
                    kernel=cfg.kernel.name, hfact=cfg.kernel.resolved_hfact, ieos=ieos,
                    gamma=cfg.eos.gamma if ieos == ADIABATIC else 1.0,
                    **({} if ieos == BAROTROPIC else {"polyk": cs * cs}),

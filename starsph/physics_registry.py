@@ -12,15 +12,21 @@ From the declarations the rest of the code takes, with no branch of its own for 
   run's :class:`starsph.physics.Physics` holds as ``phys.<name>`` (None when disabled), and
   the snapshot header entries made from them (``header``);
 - what one run of the physics does (``attach(sim)``, its runtime object, ``sim.<name>``):
-  derivative stages inserted after a named stage (``stages``), an operator-split update after
-  each step or block (``split``: the runtime is called ``(sim, dt)`` and may hold a
-  ``dt_limit`` on the next step or block), the evolved (variable, rate) pairs (``evolved``) and
-  the per-particle timestep constraints (``constraints``);
+  derivative stages inserted after a named stage, or just before one (:func:`before`;
+  ``stages``), an operator-split update after each step or block (``split``: the runtime is
+  called ``(sim, dt)`` and may hold a ``dt_limit`` on the next step or block), the evolved
+  (variable, rate) pairs (``evolved``) and the per-particle timestep constraints
+  (``constraints``);
+- what a run without the physics refuses (``check_off(sim)``, raising SimulationError when the
+  state carries the physics' data; the declared particle fields are checked without it);
 - its ``.ev`` columns (``ev_columns``, filled by the runtime's ``ev_row(sim)``), of which
   ``energy_columns`` are part of ``etot`` and ``budget_columns`` booked into ``ebudget``.
 
 The runtime may also define ``start(sim)`` (a new run, before the first evaluation),
-``started(sim)`` (after it) and ``restarted(sim)`` (a run continued from a snapshot).
+``started(sim)`` (after it), ``restarted(sim)`` (a run continued from a snapshot), ``wrap()``
+(map its own positions into the periodic box, with the gas at every evaluation) and
+``drift(sim, dt)``, which may take over the drift x += dt v of the steppers (returning True
+when it has drifted the gas: the sinks, whose gravity is substepped inside it).
 """
 from __future__ import annotations
 
@@ -32,8 +38,17 @@ from typing import Callable, Optional
 #: One line per self-declaring physics: the module holding its ``DECLARATION``.  The order is
 #: that of the config sections, the particle fields and the .ev columns.
 DECLARATION_MODULES = (
+    "starsph.sinks.declaration",
     "starsph.radiation.declaration",
 )
+
+#: The prefix of a stage anchor that inserts the declared stage just before the named stage.
+BEFORE = "before:"
+
+
+def before(stage: str) -> str:
+    """The anchor (of a ``stages`` entry) that puts a declared stage just before ``stage``."""
+    return BEFORE + stage
 
 
 @dataclass(frozen=True)
@@ -50,7 +65,9 @@ class PhysicsDeclaration:
     header: Optional[Callable] = None           # params -> {snapshot header entry: value}
     attach: Optional[Callable] = None           # sim -> runtime object (sim.<name>)
     split: bool = False                         # the runtime is an operator-split update
-    stages: Optional[Callable] = None           # sim -> [(after stage name, Stage)]
+    check_off: Optional[Callable] = None        # sim -> None when off, raises SimulationError
+    stages: Optional[Callable] = None           # sim -> [(after stage name | before(name),
+                                                #         Stage)]
     evolved: Optional[Callable] = None          # phys -> (integrate.evolved.Pair, ...)
     constraints: Optional[Callable] = None      # (phys, n) -> [integrate.constraints.Constraint]
     ev_columns: tuple = ()                      # filled by runtime.ev_row(sim)

@@ -18,7 +18,7 @@ from ..units import CodeUnits
 from .base import (GAMMA_DEFAULT, Density, MagneticStrength, PositiveFrequency,  # noqa: F401
                    PositiveLength, PositiveMass, PositiveTemperature, PositiveTime,
                    PositiveVelocity, UniformField, _changed_keys, _Model)
-from .quantity import DENSITY, LENGTH, QuantityType, to_code
+from .quantity import DENSITY, to_code
 
 KERNEL_HFACT = {"cubic": 1.2, "quintic": 1.0, "wendland_c4": 1.5}
 
@@ -255,51 +255,6 @@ class GravityConfig(_Model):
     theta: float = Field(0.5, gt=0, le=1, description="Tree opening angle")
 
 
-NonNegativeLength = QuantityType(LENGTH)
-
-
-class SinksConfig(_Model):
-    enabled: bool = Field(False, description=(
-        "Sink particles (Bate, Bonnell & Price 1995): creation, accretion, sink gravity"))
-    rho_crit: Density = Field("1e-10 g/cm3", description=(
-        "Creation density threshold (Price & Bate 2008 with the barotropic EOS)"))
-    r_acc: PositiveLength = Field("5 au", description="Accretion radius of new sinks")
-    r_crit: Optional[PositiveLength] = Field(None, description=(
-        "No new sink within r_crit of an existing one; null = 2 r_acc"))
-    f_acc: float = Field(0.8, gt=0, le=1, description=(
-        "Gas inside f_acc r_acc is accreted without the bound and angular-momentum tests"))
-    h_soft_sinkgas: NonNegativeLength = Field(0.0, description=(
-        "Softening of sink-gas gravity (0 = none beyond the gas kernel)"))
-    h_soft_sinksink: NonNegativeLength = Field(0.0, description=(
-        "Softening of sink-sink gravity (0 = point masses)"))
-    thermal_term: Literal["virial", "internal"] = Field("virial", description=(
-        "Thermal support in the creation test: virial = (3/2) sum m P/rho (the virial "
-        "theorem's, whatever the EOS), internal = sum m u (Phantom's; 10 P/rho at gamma 1.1)"))
-    magnetic_support: bool = Field(False, description=(
-        "Count the magnetic energy in the creation virial test (against over-fragmentation in "
-        "MHD runs, Phantom issue #701)"))
-    merge_radius: Optional[PositiveLength] = Field(None, description=(
-        "Merge two sinks closer than this that are gravitationally bound (Phantom's "
-        "r_merge_cond); null = never merge"))
-    merge_radius_unconditional: Optional[PositiveLength] = Field(None, description=(
-        "Merge two sinks closer than this whether bound or not (Phantom's r_merge_uncond; "
-        "at most merge_radius); null = none"))
-
-    @model_validator(mode="after")
-    def _nonnegative(self):
-        for key in ("h_soft_sinkgas", "h_soft_sinksink"):
-            value = getattr(self, key)
-            number = float(value.value) if isinstance(value, u.Quantity) else float(value)
-            if number < 0:
-                raise ValueError(f"sinks.{key} must be >= 0 (got {value})")
-        if self.merge_radius_unconditional is not None:
-            if self.merge_radius is None or \
-                    u.Quantity(self.merge_radius_unconditional) > u.Quantity(self.merge_radius):
-                raise ValueError("sinks.merge_radius_unconditional must not exceed "
-                                 "sinks.merge_radius (set merge_radius too)")
-        return self
-
-
 class OutputConfig(_Model):
     ev_every: int = Field(1, gt=0, description=(
         "Steps between rows of the .ev time series and of the sink log"))
@@ -327,7 +282,6 @@ class _RunSections(_Model):
     output: OutputConfig = Field(default_factory=OutputConfig, description="Diagnostics output")
     mhd: MHDConfig = Field(default_factory=MHDConfig, description="Magnetic fields (SPMHD)")
     gravity: GravityConfig = Field(default_factory=GravityConfig, description="Self-gravity")
-    sinks: SinksConfig = Field(default_factory=SinksConfig, description="Sink particles")
 
     def _warm_branch(self):
         """(T, rho_w) of the warm branch that puts a cloud's medium in pressure equilibrium:
@@ -369,9 +323,6 @@ class _RunSections(_Model):
         if self.problem.type in GRAVITY_PROBLEMS and not self.gravity.enabled:
             raise ValueError(f"problem {self.problem.type!r} is self-gravitating: set "
                              "gravity.enabled: true")
-        if self.sinks.enabled and not self.gravity.enabled:
-            raise ValueError("sinks.enabled needs gravity.enabled: true (sinks are gravitating "
-                             "point masses)")
         if self.gravity.enabled and self.problem.type in PERIODIC_PROBLEMS:
             raise ValueError(f"gravity.enabled: problem {self.problem.type!r} is a periodic box, "
                              "and self-gravity has open boundaries only (no periodic gravity yet)")
@@ -387,7 +338,8 @@ class _RunSections(_Model):
         return self
 
 
-# The sections of the self-declaring physics (starsph.physics_registry), after the others.
+# The sections of the self-declaring physics (starsph.physics_registry), after the others:
+# sinks, then radiation.
 RunConfig = create_model(
     "RunConfig", __base__=_RunSections, __module__=__name__,
     __doc__="A complete run: problem, units and numerics.",

@@ -4,10 +4,11 @@ A particle's step is the smallest of them (Price et al. 2018, PASA 35, e031, sec
 ``Courant`` C_cour h/v_sig, with v_sig the largest signal speed over its neighbours (the fast
 magnetosonic speed with MHD, and at least the cleaning speed c_h, so that the cleaning wave
 is resolved),
-and ``force`` C_force sqrt(h/|a|), both computed inside the force loop; ``sink`` C_force
-sqrt(h/|a_sink|) on the sinks' pull; ``dt_max`` the configured ceiling.  A physics that
-declares itself (:mod:`starsph.physics_registry`) adds its constraints through its declaration
-and fills their ``dt`` in its stage; the steppers read only the combined :attr:`Timestep.dt`.
+and ``force`` C_force sqrt(h/|a|), both computed inside the force loop; ``dt_max`` the
+configured ceiling.  A physics that declares itself (:mod:`starsph.physics_registry`) adds its
+constraints through its declaration and fills their ``dt`` in its stage (the sinks' ``sink``,
+C_force sqrt(h/|a_sink|) on their pull, :class:`starsph.sinks.coupling.SinkForce`); the
+steppers read only the combined :attr:`Timestep.dt`.
 """
 from __future__ import annotations
 
@@ -53,13 +54,6 @@ class CourantForce(Constraint):
         return "force" if dt_force <= self.dt[i] * (1 + 1e-9) else "Courant (signal speed)"
 
 
-class SinkForce(Constraint):
-    """C_force sqrt(h/|a_sink|): gas near a sink steps (and is tested for accretion) often;
-    filled by :class:`.sink_stage.SinkCoupling`."""
-
-    name = "sink"
-
-
 class DtMax(Constraint):
     """The configured ceiling ``time.dt_max``."""
 
@@ -82,8 +76,6 @@ class DtMax(Constraint):
 def constraints_for(phys, n: int) -> list[Constraint]:
     """The constraints of a run, in the order they are combined."""
     out = [CourantForce(n)]
-    if phys.sinks:
-        out.append(SinkForce(n))
     for decl in enabled(phys):                  # the declared physics' constraints
         if decl.constraints is not None:
             out += decl.constraints(phys, n)

@@ -4,7 +4,7 @@ Both steppers integrate dy/dt = rate for every pair of :func:`evolved_pairs` wit
 kick-drift-kick operations (Price et al. 2018, PASA 35, e031, eqs. 68-70): ``kick`` (y += tau
 rate on a set of particles), ``predict`` (y += tau rate on all, to the time of the next
 evaluation), and ``save``/``restore`` around it.  Positions are drifted by the stepper (with the
-sinks' gravity inside the drift, :mod:`.sink_drift`); h is predicted from the continuity
+sinks' gravity inside the drift, :mod:`starsph.sinks.drift`); h is predicted from the continuity
 equation.  A physics that declares itself (:mod:`starsph.physics_registry`) adds its pairs
 through its declaration; the steppers do not change.
 """

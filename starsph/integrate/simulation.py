@@ -4,9 +4,10 @@ constraints and the two steppers, behind the interface the driver and the tests 
 One derivative evaluation runs the ordered stages of :mod:`.stages` (order, density, EOS, B,
 switches, gravity, forces, ..., sinks, timestep).  The global leapfrog (:mod:`.global_step`)
 and the individual block steps (:mod:`.block_step`) advance the (variable, rate) pairs of
-:mod:`.evolved` with the dt of :mod:`.constraints`, drifting through :mod:`.sink_drift` (the
-sink substepper); sinks enter through :mod:`.sink_stage`, and :mod:`.diagnostics` gives the
-.ev quantities and the health checks.
+:mod:`.evolved` with the dt of :mod:`.constraints`; :mod:`.diagnostics` gives the .ev
+quantities and the health checks.  The physics that declare themselves
+(:mod:`starsph.physics_registry`) are attached here: the sinks (:mod:`starsph.sinks.coupling`,
+``sim.sinks``, whose drift substeps their gravity, :mod:`starsph.sinks.drift`) and radiation.
 The state after a step (positions, velocities, u, h, alpha, B/rho, psi/c_h and the last
 derivatives) is all that the next step reads, so a run restarted from a snapshot continues
 bitwise as if it had never stopped.
@@ -23,7 +24,6 @@ import math
 
 import numpy as np
 
-from .. import sinks as sinklib
 from ..eos import BAROTROPIC
 from ..physics import Physics
 from ..physics_registry import declarations
@@ -34,8 +34,6 @@ from .constraints import Timestep
 from .errors import SimulationError
 from .evolved import Evolved
 from .global_step import global_step
-from .sink_drift import drift
-from .sink_stage import SinkCoupling
 from .stages import Evaluation, build_stages, follow, uniform_steps
 
 __all__ = ["PHASES", "Simulation", "SimulationError"]
@@ -72,10 +70,6 @@ class Simulation:
                                   "false: set mhd.enabled: true")
         if phys.gravity and "gravity" not in p.features:
             p.add_feature("gravity")
-        if phys.sinks and state.sinks is None:
-            state.sinks = sinklib.SinkSet()
-        if state.sinks is not None and state.sinks.n and not phys.sinks:
-            raise SimulationError("the state has sink particles but sinks.enabled is false")
         if phys.ieos == BAROTROPIC and "temperature" not in p.features:
             p.add_feature("temperature")
         self.B_ext = np.asarray(phys.B_external, dtype=np.float64).reshape(3, 1)
@@ -84,12 +78,9 @@ class Simulation:
             p.alpha[:] = phys.alpha_init
         self.evolved = Evolved(state, phys)
         self.timestep = Timestep(phys, p.n)
-        self.sinks = SinkCoupling(self) if phys.sinks else None
-        self.stages = build_stages(self)
-        self.block = BlockStepper(self)
         self.operator_split = []        # callables (sim, dt) after each step or block
         self.declared = []              # runtimes of the declared physics this run has
-        for decl in declarations():
+        for decl in declarations():     # before the stages, which may be their runtimes
             runtime = None
             if getattr(phys, decl.name) is not None:
                 runtime = decl.attach(self) if decl.attach is not None else None
@@ -97,11 +88,15 @@ class Simulation:
                 raise SimulationError(f"the particles carry {decl.name} fields "
                                       f"({decl.fields[0].name}) but {decl.name}.enabled is "
                                       f"false: set {decl.name}.enabled: true")
+            elif decl.check_off is not None:
+                decl.check_off(self)
             setattr(self, decl.name, runtime)
             if runtime is not None:
                 self.declared.append(runtime)
                 if decl.split:
                     self.operator_split.append(runtime)
+        self.stages = build_stages(self)
+        self.block = BlockStepper(self)
 
     # -- the evaluation --------------------------------------------------------------------
     def active_mask(self):
@@ -148,15 +143,16 @@ class Simulation:
         self.stages.remove(keep, n)
 
     def drift(self, dt: float) -> None:
-        """x += dt v, with the sinks' gravity substepped inside (:mod:`.sink_drift`)."""
-        drift(self, dt)
+        """x += dt v, unless a declared physics' runtime takes the drift over (``drift``: the
+        sinks substep their gravity inside it, :mod:`starsph.sinks.drift`)."""
+        for runtime in self.declared:
+            if hasattr(runtime, "drift") and runtime.drift(self, dt):
+                return
+        p = self.state.particles
+        p.xyz += dt * p.vxyz
 
     def initialise(self):
         """Derivatives at the initial time (skipped for a restart: they are in the snapshot)."""
-        if self.state.dt_next != 0.0 and self.sinks is not None:
-            self.sinks.refresh()                           # for the .ev file of a restart
-            # every particle was evaluated at this (output) time, with these sinks
-            self.sinks.poten_sinks = self.sinks.phi_from_sinks.copy()
         if self.state.dt_next == 0.0:
             p = self.state.particles
             if self.phys.mhd and not np.any(p.Bevol):

@@ -6,7 +6,8 @@ called as ``stage(sim, ev)`` with the :class:`Evaluation` (arrays carried throug
 reordering, each particle's step length); ``reorder`` and ``remove`` keep its per-particle
 arrays with the particles.  :func:`build_stages` picks the stages a run's physics needs; a
 physics that declares itself (:mod:`starsph.physics_registry`) inserts its stages after a named
-one through its declaration, and the steppers do not change.
+one, or just before one, through its declaration (the sinks' stage goes just before the
+timestep), and the steppers do not change.
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from ..forces import cullen_dehnen_update, force_pass
 from ..forces.force_loop import TENSILE_NONE
 from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
 from ..kernels.softening import softening_tables
-from ..physics_registry import enabled
+from ..physics_registry import BEFORE, enabled
 from ..tree import build_tree, morton_order, update_node_h
 from .errors import SimulationError
 
@@ -96,7 +97,8 @@ class Stages:
 
 
 class Order(Stage):
-    """Wrap into the box, sort along the Morton curve, build the tree (Warren & Salmon 1993)."""
+    """Wrap into the box (and the declared physics' own positions, ``wrap``), sort along the
+    Morton curve, build the tree (Warren & Salmon 1993)."""
 
     name, phase = "order", "tree"
 
@@ -104,8 +106,9 @@ class Order(Stage):
         st, p = sim.state, sim.state.particles
         if st.box is not None:
             st.box.wrap(p.xyz)
-            if sim.sinks is not None:
-                sim.sinks.wrap()
+            for runtime in sim.declared:
+                if hasattr(runtime, "wrap"):
+                    runtime.wrap()
             lo, hi = st.box.lo, st.box.hi
         else:
             lo = hi = None
@@ -382,15 +385,15 @@ def build_stages(sim) -> Stages:
         stages.append(borve)
     if not phys.evolve_u:
         stages.append(DissipativeHeating(forces, borve))
-    if sim.sinks is not None:
-        stages.append(sim.sinks)
     stages.append(TimestepStage(sim.timestep))
     for decl in enabled(phys):                  # the declared physics' stages
-        for after, stage in (decl.stages(sim) if decl.stages is not None else ()):
+        for anchor, stage in (decl.stages(sim) if decl.stages is not None else ()):
             names = [s.name for s in stages]
-            if after not in names:
-                raise ValueError(f"physics {decl.name!r} puts its stage {stage.name!r} after "
-                                 f"{after!r}, which this run does not have; its stages: "
+            where, anchor = (("before", anchor[len(BEFORE):]) if anchor.startswith(BEFORE)
+                             else ("after", anchor))
+            if anchor not in names:
+                raise ValueError(f"physics {decl.name!r} puts its stage {stage.name!r} {where} "
+                                 f"{anchor!r}, which this run does not have; its stages: "
                                  f"{', '.join(names)}")
-            stages.insert(names.index(after) + 1, stage)
+            stages.insert(names.index(anchor) + (where == "after"), stage)
     return Stages(stages)

@@ -9,26 +9,45 @@ Plain-array functions for the step driver to call:
 * :mod:`.creation`            creation criteria (with failure names) and ``form_sink``
 * :mod:`.merging`             optional merging of bound sink pairs
 * :class:`SinkLog`            appendable per-run sink time series
-"""
-from .sinkset import SinkSet, SNAPSHOT_NAMES
-from .gravity import sink_gas_accel, sink_sink_accel, sink_accelerations
-from .dynamics import advance_sinks, sink_timestep, sink_energy, DTFAC_DEFAULT
-from .accretion import (AccretionResult, accrete, classify_accretion, add_to_sink, REASON_NAMES,
-                        NOT_NEAR, ACCRETED_INNER, ACCRETED, REJECT_UNBOUND, REJECT_ANGMOM,
-                        REJECT_NOT_MOST_BOUND, NOT_ACCRETABLE)
-from .creation import (CRITERIA, check_creation, clump_energies, clump_members, find_candidate,
-                       form_sink, neighbours_within)
-from .log import SinkLog, read_sink_log
-from .merging import MergeResult, merge_sinks
 
-__all__ = [
-    "SinkSet", "SNAPSHOT_NAMES",
-    "sink_gas_accel", "sink_sink_accel", "sink_accelerations",
-    "advance_sinks", "sink_timestep", "sink_energy", "DTFAC_DEFAULT",
-    "AccretionResult", "accrete", "classify_accretion", "add_to_sink", "REASON_NAMES",
-    "NOT_NEAR", "ACCRETED_INNER", "ACCRETED", "REJECT_UNBOUND", "REJECT_ANGMOM",
-    "REJECT_NOT_MOST_BOUND", "NOT_ACCRETABLE",
-    "CRITERIA", "check_creation", "clump_energies", "clump_members", "find_candidate",
-    "form_sink", "neighbours_within",
-    "SinkLog", "read_sink_log", "MergeResult", "merge_sinks",
-]
+and the sinks in a run, which declare themselves (:mod:`starsph.physics_registry`):
+:mod:`.declaration` (what they declare), :mod:`.config` (the ``sinks:`` section and its
+code-unit parameters), :mod:`.coupling` (the stage coupling them to the gas: potential,
+timestep constraint, accretion, creation, merging, energy booking) and :mod:`.drift` (the
+drift with the sink substepper).
+
+The names below are imported on first use (PEP 562), so that the declaration and the config
+section do not load Numba with every configuration or snapshot reader.
+"""
+import importlib
+
+# .config imports the config's base model (starsph.config.base), which loads starsph.config
+# first; the schema takes the section from .declaration (starsph.physics_registry).
+importlib.import_module("..config", __name__)
+
+_EXPORTS = {
+    "SinkSet": "sinkset", "SNAPSHOT_NAMES": "sinkset",
+    "sink_gas_accel": "gravity", "sink_sink_accel": "gravity", "sink_accelerations": "gravity",
+    "advance_sinks": "dynamics", "sink_timestep": "dynamics", "sink_energy": "dynamics",
+    "DTFAC_DEFAULT": "dynamics",
+    **dict.fromkeys(("AccretionResult", "accrete", "classify_accretion", "add_to_sink",
+                     "REASON_NAMES", "NOT_NEAR", "ACCRETED_INNER", "ACCRETED", "REJECT_UNBOUND",
+                     "REJECT_ANGMOM", "REJECT_NOT_MOST_BOUND", "NOT_ACCRETABLE"), "accretion"),
+    **dict.fromkeys(("CRITERIA", "check_creation", "clump_energies", "clump_members",
+                     "find_candidate", "form_sink", "neighbours_within"), "creation"),
+    "SinkLog": "log", "read_sink_log": "log", "MergeResult": "merging", "merge_sinks": "merging",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

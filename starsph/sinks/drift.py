@@ -1,8 +1,10 @@
-"""The drift, and the sink substepper inside it.
+"""The drift with sinks, and the sink substepper inside it.
 
-Without sinks the drift is x += dt v.  With sinks the sink-gas and sink-sink gravity are
-integrated inside it, an operator split of the fast external forces as Phantom's step_extern
-(Price et al. 2018, PASA 35, e031, section 2.3.3, after Tuckerman, Berne & Martyna 1992).
+Without sinks the drift is x += dt v (:meth:`starsph.integrate.simulation.Simulation.drift`).
+With sinks the sink-gas and sink-sink gravity are integrated inside it, an operator split of
+the fast external forces as Phantom's step_extern (Price et al. 2018, PASA 35, e031, section
+2.3.3, after Tuckerman, Berne & Martyna 1992); the sinks' runtime takes over the drift through
+its ``drift`` hook (:meth:`.coupling.SinkCoupling.drift`, :mod:`starsph.physics_registry`).
 """
 from __future__ import annotations
 
@@ -10,19 +12,10 @@ import math
 
 import numpy as np
 
-from .. import sinks as sinklib
-from .errors import SimulationError
+from ..integrate.errors import SimulationError
+from .dynamics import advance_sinks
 
 MAX_SUBSTEPS = 100000
-
-
-def drift(sim, dt: float) -> None:
-    """Drift the gas of ``sim`` by ``dt``; with sinks, :func:`drift_with_sinks`."""
-    if sim.sinks is None or sim.state.sinks.n == 0:
-        p = sim.state.particles
-        p.xyz += dt * p.vxyz
-    else:
-        drift_with_sinks(sim.sinks, dt)
 
 
 def drift_with_sinks(coupling, dt: float) -> None:
@@ -36,7 +29,7 @@ def drift_with_sinks(coupling, dt: float) -> None:
     is accreted after each substep (as in Phantom), i.e. between the opening and closing half
     kicks of the hydrodynamic step: the accreted particle has taken its share of the opening
     kick and the closing kick is computed without it, so accretion leaves the total momentum
-    exact.  ``coupling`` is the run's :class:`.sink_stage.SinkCoupling`."""
+    exact.  ``coupling`` is the run's :class:`.coupling.SinkCoupling`."""
     st, phys, sinks = coupling.sim.state, coupling.sim.phys, coupling.sinkset
     p = st.particles
     res = coupling.fields()
@@ -54,8 +47,8 @@ def drift_with_sinks(coupling, dt: float) -> None:
         p.vxyz += half * res["acc_gas"]
         sinks.vxyz += half * res["acc_sink_gas"]
         p.xyz += tau * p.vxyz
-        sinklib.advance_sinks(sinks.xyz, sinks.vxyz, sinks.m, tau, phys.h_soft_sinksink,
-                              order=4, kernel=phys.kernel)
+        advance_sinks(sinks.xyz, sinks.vxyz, sinks.m, tau, coupling.par.h_soft_sinksink,
+                      order=4, kernel=phys.kernel)
         res = coupling.fields()
         p.vxyz += half * res["acc_gas"]
         sinks.vxyz += half * res["acc_sink_gas"]

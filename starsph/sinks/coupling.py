@@ -1,10 +1,11 @@
 """Sink particles in the step: their potential and timestep constraint (a stage), accretion,
 creation, merging and the energy they take out of E (Bate, Bonnell & Price 1995; Price et al.
 2018, PASA 35, e031, s2.8); the drift with their gravity is the sink substepper of
-:mod:`.sink_drift`.
+:mod:`.drift`.
 
-The physics is in :mod:`starsph.sinks`; this module calls it at the right moments of a step
-and books the energy that leaves the gas (``header['e_accreted']``).
+The physics is in the other modules of :mod:`starsph.sinks`; this module calls it at the right
+moments of a step and books the energy that leaves the gas (``header['e_accreted']``).  The run's
+:class:`SinkCoupling` is the sinks' runtime (``sim.sinks``, :mod:`.declaration`).
 """
 from __future__ import annotations
 
@@ -14,11 +15,19 @@ import math
 import numpy as np
 
 from .. import sinks as sinklib
+from ..integrate.constraints import Constraint
+from ..integrate.energy import book, internal_energy, removed_gas_energy, specific_energy
+from ..integrate.stages import Stage, follow
 from ..units import Clock
-from .energy import book, internal_energy, removed_gas_energy, specific_energy
-from .stages import Stage, follow
 
 log = logging.getLogger("starsph")
+
+
+class SinkForce(Constraint):
+    """C_force sqrt(h/|a_sink|): gas near a sink steps (and is tested for accretion) often;
+    filled by :class:`SinkCoupling`."""
+
+    name = "sink"
 
 
 class SinkCoupling(Stage):
@@ -33,6 +42,9 @@ class SinkCoupling(Stage):
 
     def __init__(self, sim):
         self.sim = sim
+        self.par = sim.phys.sinks                 # the code-unit SinkParams
+        if sim.state.sinks is None:
+            sim.state.sinks = sinklib.SinkSet()
         n = sim.state.particles.n
         self.phi_from_sinks = np.zeros(n)
         self.epot_sinks = 0.0
@@ -56,7 +68,7 @@ class SinkCoupling(Stage):
     def fields(self):
         """Sink-gas and sink-sink gravity at the current positions (direct summation)."""
         p, phys = self.sim.state.particles, self.sim.phys
-        res = sinklib.sink_accelerations(self.sinkset, p.xyz, p.m, p.h, phys.h_soft_sinksink,
+        res = sinklib.sink_accelerations(self.sinkset, p.xyz, p.m, p.h, self.par.h_soft_sinksink,
                                          kernel=phys.kernel)
         self.phi_from_sinks = res["phi_gas"]
         self.epot_sinks = res["epot_sinkgas"] + res["epot_sinksink"]
@@ -87,6 +99,20 @@ class SinkCoupling(Stage):
         with np.errstate(divide="ignore"):
             self.constraint.dt[act] = sim.phys.c_force * np.sqrt(p.h[act] / amag)
 
+    def restarted(self, sim) -> None:
+        """A restart: the sinks' fields for the .ev file; every particle was evaluated at
+        this (output) time, with these sinks."""
+        self.refresh()
+        self.poten_sinks = self.phi_from_sinks.copy()
+
+    def drift(self, sim, dt) -> bool:
+        """With sinks, the drift with their gravity substepped inside (:mod:`.drift`)."""
+        if self.sinkset.n == 0:
+            return False
+        from .drift import drift_with_sinks
+        drift_with_sinks(self, dt)
+        return True
+
     def wrap(self) -> None:
         """Map the sinks back into the periodic box, as the gas is at every evaluation."""
         if self.sim.state.box is not None and self.sinkset is not None and self.sinkset.n:
@@ -102,7 +128,7 @@ class SinkCoupling(Stage):
         sim, sinks = self.sim, self.sinkset
         p = sim.state.particles
         before = self.kinetic(sinks) + self.epot_sinks
-        res = sinklib.accrete(sinks, p.xyz, p.vxyz, p.m, sim.phys.f_acc, period=sim.period)
+        res = sinklib.accrete(sinks, p.xyz, p.vxyz, p.m, self.par.f_acc, period=sim.period)
         if res.indices.size == 0:
             return None
         gas = self.removed_energy(res.indices)
@@ -121,12 +147,12 @@ class SinkCoupling(Stage):
     def merge(self) -> None:
         """Merge bound sink pairs closer than sinks.merge_radius (Phantom's ptmass merging)."""
         phys, sinks, st = self.sim.phys, self.sinkset, self.sim.state
-        if phys.merge_radius <= 0.0 or sinks.n < 2:
+        if self.par.merge_radius <= 0.0 or sinks.n < 2:
             return
         before = sinks.copy()
-        res = sinklib.merge_sinks(sinks, phys.merge_radius,
-                                  merge_radius_unconditional=phys.merge_radius_uncond,
-                                  h_soft_sinksink=phys.h_soft_sinksink, kernel=phys.kernel)
+        res = sinklib.merge_sinks(sinks, self.par.merge_radius,
+                                  merge_radius_unconditional=self.par.merge_radius_uncond,
+                                  h_soft_sinksink=self.par.h_soft_sinksink, kernel=phys.kernel)
         if len(res):               # the pair's kinetic and potential energy that went
             book(st.header, "e_accreted", self.energy(before) - self.energy(sinks))
         for kept, gone, sep, energy in res.records():
@@ -144,23 +170,23 @@ class SinkCoupling(Stage):
         """
         sim, sinks, phys, st = self.sim, self.sinkset, self.sim.phys, self.sim.state
         p, period = st.particles, sim.period
-        icand = sinklib.find_candidate(p.rho, phys.rho_crit, eligible, p.xyz, sinks,
-                                       phys.r_crit, period=period)
+        icand = sinklib.find_candidate(p.rho, self.par.rho_crit, eligible, p.xyz, sinks,
+                                       self.par.r_crit, period=period)
         if icand < 0:
             return
-        neigh = sinklib.neighbours_within(icand, p.xyz, phys.r_acc, period=period)
+        neigh = sinklib.neighbours_within(icand, p.xyz, self.par.r_acc, period=period)
         ok, failed, diag = sinklib.check_creation(
             icand, neigh, p.xyz, v_sync, p.m, p.h, p.rho, p.divv, p.poten, sinks,
-            rho_crit=phys.rho_crit, r_acc=phys.r_acc, r_crit=phys.r_crit,
+            rho_crit=self.par.rho_crit, r_acc=self.par.r_acc, r_crit=self.par.r_crit,
             pressure=p.pressure, B=p.Bxyz if phys.mhd else None,
-            u=internal_energy(p, phys) if phys.sink_thermal == "internal" else None,
-            thermal=phys.sink_thermal, magnetic=phys.sink_magnetic, kernel=phys.kernel,
+            u=internal_energy(p, phys) if self.par.thermal == "internal" else None,
+            thermal=self.par.thermal, magnetic=self.par.magnetic, kernel=phys.kernel,
             period=period)
         iorig = int(p.iorig[icand])
         if ok:
             booked = self.energy(sinks) + self.removed_energy(diag["members"])
-            j = sinklib.form_sink(sinks, diag["members"], p.xyz, p.vxyz, p.m, phys.r_acc,
-                                  h_soft=phys.h_soft_sinkgas, time=st.time, icand=icand,
+            j = sinklib.form_sink(sinks, diag["members"], p.xyz, p.vxyz, p.m, self.par.r_acc,
+                                  h_soft=self.par.h_soft_sinkgas, time=st.time, icand=icand,
                                   period=period)
             self.wrap()
             gone = np.zeros(p.n, bool)
@@ -190,7 +216,7 @@ class SinkCoupling(Stage):
         if sinks.n == 0:
             return 0.0
         p, phys = self.sim.state.particles, self.sim.phys
-        res = sinklib.sink_accelerations(sinks, p.xyz, p.m, p.h, phys.h_soft_sinksink,
+        res = sinklib.sink_accelerations(sinks, p.xyz, p.m, p.h, self.par.h_soft_sinksink,
                                          kernel=phys.kernel)
         return self.kinetic(sinks) + res["epot_sinkgas"] + res["epot_sinksink"]
 
