@@ -99,3 +99,67 @@ def test_declarations_load_in_any_order_and_the_field_registry_loads_no_solver()
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
+
+
+def test_sinks_come_from_their_declaration():
+    """Sinks are a registered declaration (the first, so their section stays right after
+    gravity, before radiation's): the ``sinks:`` section is the model beside them, not one of
+    the sections every run has; phys.sinks holds their code-unit parameters (None without
+    sinks), with r_acc the configured 60 au in the cloud's parsec unit and r_crit = 2 r_acc
+    (the default); a run with sinks gets their stage just before the timestep and their
+    timestep constraint between Courant/force and dt_max, one without gets neither."""
+    import astropy.units as u
+
+    from starsph.integrate import Simulation
+    from starsph.physics import Physics
+    from starsph.physics_registry import DECLARATION_MODULES, declarations
+    from starsph.problems import problem_module
+    from starsph.sinks.config import SinkParams, SinksConfig
+
+    assert DECLARATION_MODULES.index("starsph.sinks.declaration") == 0
+    assert [d.name for d in declarations()][:2] == ["sinks", "radiation"]
+    sections = list(schema.RunConfig.model_fields)
+    assert sections[sections.index("gravity") + 1:] == ["sinks", "radiation"]
+    assert "sinks" not in schema._RunSections.model_fields
+    assert schema.RunConfig.model_fields["sinks"].annotation is SinksConfig
+
+    cfg = schema.default_config("cloud")
+    phys = Physics.from_config(cfg)
+    assert isinstance(phys.sinks, SinkParams)
+    assert phys.sinks.r_acc == pytest.approx((60 * u.au).to_value(u.pc), rel=1e-12)
+    assert phys.sinks.r_crit == 2.0 * phys.sinks.r_acc
+    assert Physics.from_config(schema.default_config("sod")).sinks is None
+
+    cfg.problem.n = 500
+    cfg.problem.turbulence = None
+    sim = Simulation(problem_module("cloud").initial_conditions(cfg, phys), phys)
+    names = [s.name for s in sim.stages.list]
+    assert names[-2:] == ["sinks", "timestep"] and sim.stages["sinks"] is sim.sinks
+    assert [c.name for c in sim.timestep.constraints] == ["Courant/force", "sink", "dt_max"]
+    assert sim.declared[0] is sim.sinks and sim.state.sinks.n == 0
+
+    cfg.sinks.enabled = False
+    phys = Physics.from_config(cfg)
+    sim = Simulation(problem_module("cloud").initial_conditions(cfg, phys), phys)
+    assert sim.sinks is None and "sinks" not in sim.stages
+    assert [c.name for c in sim.timestep.constraints] == ["Courant/force", "dt_max"]
+
+
+def test_a_run_without_sinks_refuses_a_state_with_sinks():
+    """The sinks' ``check_off``: a state that carries sinks under sinks.enabled: false stops
+    with the message naming the key."""
+    from starsph.integrate import Simulation, SimulationError
+    from starsph.physics import Physics
+    from starsph.problems import problem_module
+
+    cfg = schema.default_config("cloud")
+    cfg.problem.n = 500
+    cfg.problem.turbulence = None
+    cfg.sinks.enabled = False
+    phys = Physics.from_config(cfg)
+    state = problem_module("cloud").initial_conditions(cfg, phys)
+    from starsph.sinks import SinkSet
+    state.sinks = SinkSet()
+    state.sinks.append([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 1e-3, 1e-3)
+    with pytest.raises(SimulationError, match="sinks.enabled is false"):
+        Simulation(state, phys)

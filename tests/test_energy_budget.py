@@ -203,12 +203,12 @@ def test_sink_merger_books_the_pair_energy_and_the_sink_gas_change():
     radius = float(np.max(np.linalg.norm(p.xyz - p.xyz.mean(axis=1, keepdims=True), axis=0)))
     centre = p.xyz.mean(axis=1) + np.array([3.0 * radius, 0.0, 0.0])
     msink = 0.1 * float(p.m.sum())
-    sep = 0.5 * phys.merge_radius
+    sep = 0.5 * phys.sinks.merge_radius
     m1, m2 = msink, 0.5 * msink
     x1, x2 = centre - [sep / 3, 0, 0], centre + [2 * sep / 3, 0, 0]
     vrel = 0.3 * math.sqrt((m1 + m2) / sep)                         # bound: v < v_esc
-    state.sinks.append(x1, [0.0, -vrel / 3, 0.0], m1, phys.r_acc)
-    state.sinks.append(x2, [0.0, 2 * vrel / 3, 0.0], m2, phys.r_acc)
+    state.sinks.append(x1, [0.0, -vrel / 3, 0.0], m1, phys.sinks.r_acc)
+    state.sinks.append(x2, [0.0, 2 * vrel / 3, 0.0], m2, phys.sinks.r_acc)
     assert 3.0 * radius - sep > 2 * 2 * float(p.h.max())             # outside the softening
 
     def phi_on_gas(xs, ms):
