@@ -94,13 +94,14 @@ CORE_FEATURES = ("mhd", "gravity", "temperature", "individual")
 
 def _assemble() -> None:
     """PARTICLE_FIELDS, FEATURES and FIELD_BY_NAME: the core fields and features, then each
-    declared physics' fields and its name as a feature (built on first use, PEP 562, since
-    the declarations import :class:`Field` from here)."""
+    declared physics' fields and, if it has any, its name as a feature (the sinks have none;
+    built on first use, PEP 562, since the declarations import :class:`Field` from here)."""
     from .physics_registry import declarations
     fields, features = list(CORE_FIELDS), list(CORE_FEATURES)
     for decl in declarations():
-        fields += decl.fields
-        features.append(decl.name)
+        if decl.fields:
+            fields += decl.fields
+            features.append(decl.name)
     globals().update(PARTICLE_FIELDS=tuple(fields), FEATURES=tuple(features),
                      FIELD_BY_NAME={f.name: f for f in fields})
 

@@ -107,7 +107,8 @@ def test_sinks_come_from_their_declaration():
     the sections every run has; phys.sinks holds their code-unit parameters (None without
     sinks), with r_acc the configured 60 au in the cloud's parsec unit and r_crit = 2 r_acc
     (the default); a run with sinks gets their stage just before the timestep and their
-    timestep constraint between Courant/force and dt_max, one without gets neither."""
+    timestep constraint between Courant/force and dt_max, one without gets neither.  Sinks
+    bring no particle field, so "sinks" is no particle feature."""
     import astropy.units as u
 
     from starsph.integrate import Simulation
@@ -122,6 +123,8 @@ def test_sinks_come_from_their_declaration():
     assert sections[sections.index("gravity") + 1:] == ["sinks", "radiation"]
     assert "sinks" not in schema._RunSections.model_fields
     assert schema.RunConfig.model_fields["sinks"].annotation is SinksConfig
+    import starsph.fields as fields
+    assert not declarations()[0].fields and "sinks" not in fields.FEATURES   # no particle field
 
     cfg = schema.default_config("cloud")
     phys = Physics.from_config(cfg)
