@@ -107,7 +107,7 @@ def main() -> None:
         ("switches", "forces/switches.py\nCullen & Dehnen\nalpha"),
         ("gravity", "gravity/\nzeta, quadrupoles,\ntree walk:\na, phi"),
         ("forces", "forces/force_loop.py\nhydro, AV, cond.,\nSPMHD, cleaning;\nBorve, heating"),
-        ("sinks", "sink_stage.py\nsink potential,\ndt near sinks"),
+        ("sinks", "sinks/coupling.py\nsink potential,\ndt near sinks"),
         ("timestep", "constraints.py\nCourant/force,\nsink, dt_max"),
     ]
     n = len(stages)
@@ -128,7 +128,7 @@ def main() -> None:
         ("block_step.py",
          "power-of-two bins in 2^30 ticks per block; Saitoh &\nMakino limiter, wake-up; "
          "splits at the block's end"),
-        ("sink_drift.py",
+        ("sinks/drift.py",
          "sink-gas and sink-sink gravity on substeps\n(sinks/dynamics.py); accretion after each"),
     ]
     tx0, tw, tgap, ty, th = 0.033, 0.273, 0.0165, 0.36, 0.11
