@@ -7,7 +7,9 @@ from numba import njit
 def interval_gap(lo_a, hi_a, lo_b, hi_b, period):
     """Gap between intervals [lo_a, hi_a] and [lo_b, hi_b]; on a circle if period > 0."""
     if period > 0.0:
-        d = abs(0.5 * (lo_a + hi_a) - 0.5 * (lo_b + hi_b)) % period
+        d = abs(0.5 * (lo_a + hi_a) - 0.5 * (lo_b + hi_b))
+        if d >= period:                 # only for positions outside the box: fmod is slow
+            d %= period
         if d > 0.5 * period:
             d = period - d
         g = d - 0.5 * (hi_a - lo_a) - 0.5 * (hi_b - lo_b)
