@@ -75,14 +75,19 @@ def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, o
 
 
 @njit(parallel=True, cache=True)
-def density_pass(kid, radkern, cnorm, hfact, tol, hmax_allowed, start, end, right, skip, bmin,
-                 bmax, hmax, leaves, xyz, vxyz, axyz, m, h, period, active,
-                 rho, omega, divv, curlv, ddivvdt, nneigh):
+def density_pass(kern, hfact, tol, hmax_allowed, tree, gas, period, active, ddivvdt, nneigh):
     """Solve h and rho for every ``active`` particle; returns the number that failed.
 
-    ``h`` holds the initial guesses on entry and the solution on exit; inactive particles
-    (individual timesteps) keep their values.
+    ``kern`` is a :class:`starsph.tree.groups.KernelArgs`, ``tree`` the :class:`Tree` over
+    ``gas`` (:class:`starsph.tree.groups.Gas`: reads xyz, vxyz, axyz, m; writes h, rho,
+    omega, divv, curlv).  ``gas.h`` holds the initial guesses on entry and the solution on
+    exit; inactive particles (individual timesteps) keep their values.
     """
+    kid, radkern, cnorm = kern.kid, kern.radkern, kern.cnorm
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax, leaves = tree.bmin, tree.bmax, tree.hmax, tree.leaves
+    xyz, vxyz, axyz, m, h = gas.xyz, gas.vxyz, gas.axyz, gas.m, gas.h
+    rho, omega, divv, curlv = gas.rho, gas.omega, gas.divv, gas.curlv
     nfail = 0
     for k in prange(leaves.shape[0]):
         leaf = leaves[k]

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from starsph.density import density_pass
+from starsph.tree.groups import Gas, KernelArgs
 from starsph.gravity import (direct_gravity, grad_softening, node_quadrupoles, potential_energy,
                              softened_phi_force, tree_gravity, zeta_acceleration)
 from starsph.kernels import grav_phi_force, kernel_info, softening_tables
@@ -63,10 +64,10 @@ def solve_density(xyz, m, h, keys, kernel, tol, leaf_size=16):
     rho, omega, divv, ddivv = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     curl, zero3 = np.zeros((3, n)), np.zeros((3, n))
     nneigh = np.zeros(n, np.int64)
-    nfail = density_pass(info.kid, info.radkern, info.cnorm, info.hfact, tol, np.inf,
-                         tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax,
-                         tree.hmax, tree.leaves, xyz, zero3, zero3, m, h, np.zeros(3),
-                         np.ones(n, bool), rho, omega, divv, curl, ddivv, nneigh)
+    gas = Gas.of(xyz=xyz, vxyz=zero3, axyz=zero3, m=m, h=h, rho=rho, omega=omega, divv=divv,
+                 curlv=curl)
+    nfail = density_pass(KernelArgs.of(info), info.hfact, tol, np.inf, tree, gas, np.zeros(3),
+                         np.ones(n, bool), ddivv, nneigh)
     assert nfail == 0
     update_node_h(tree, h)
     return tree, h, rho, omega

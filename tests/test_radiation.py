@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 
 from starsph import constants as cgs
 from starsph.density import density_pass
+from starsph.tree.groups import Gas, KernelArgs
 from starsph.ics.lattice import lattice
 from starsph.kernels import kernel_info
 from starsph.radiation import (BellLinOpacity, ConstantOpacity, ImplicitFLD, KrylovSettings,
@@ -33,11 +34,10 @@ def static_particles(xyz, m, box):
     tree = build_tree(keys, xyz, h, m, 16)
     rho, omega, divv, nn = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
     zero3 = np.zeros((3, n))
-    nfail = density_pass(KERNEL.kid, KERNEL.radkern, KERNEL.cnorm, KERNEL.hfact, 1e-10,
-                         0.49 * box / KERNEL.radkern, tree.start, tree.end, tree.right,
-                         tree.skip, tree.bmin, tree.bmax, tree.hmax, tree.leaves, xyz, zero3,
-                         zero3, m, h, period, np.ones(n, np.bool_), rho, omega, divv,
-                         np.zeros((3, n)), np.zeros(n), nn)
+    gas = Gas.of(xyz=xyz, vxyz=zero3, axyz=zero3, m=m, h=h, rho=rho, omega=omega, divv=divv,
+                 curlv=np.zeros((3, n)))
+    nfail = density_pass(KernelArgs.of(KERNEL), KERNEL.hfact, 1e-10, 0.49 * box / KERNEL.radkern,
+                         tree, gas, period, np.ones(n, np.bool_), np.zeros(n), nn)
     assert nfail == 0
     update_node_h(tree, h)
     offsets, nbrs = neighbour_lists(tree, xyz, h, period, KERNEL.radkern)

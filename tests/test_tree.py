@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from starsph.density import density_pass
+from starsph.tree.groups import Gas, KernelArgs
 from starsph.kernels import KERNELS, kernel_info
 from starsph.kernels.shapes import evaluate_pieces
 from starsph.tree import build_tree, collect_candidates, morton_order, update_node_h
@@ -250,10 +251,10 @@ def run_density(kernel, xyz, vxyz, axyz, m, h0, periodic, tol=1e-4, leaf_size=16
     rho, omega, divv, ddivvdt = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     curlv = np.zeros((3, n))
     nneigh = np.zeros(n, np.int64)
-    nfail = density_pass(info.kid, info.radkern, info.cnorm, info.hfact, tol, hmax_allowed,
-                         tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax,
-                         tree.hmax, tree.leaves, xyz, vxyz, axyz, m, h, period,
-                         np.ones(xyz.shape[1], bool), rho, omega, divv, curlv, ddivvdt, nneigh)
+    gas = Gas.of(xyz=xyz, vxyz=vxyz, axyz=axyz, m=m, h=h, rho=rho, omega=omega, divv=divv,
+                 curlv=curlv)
+    nfail = density_pass(KernelArgs.of(info), info.hfact, tol, hmax_allowed, tree, gas, period,
+                         np.ones(xyz.shape[1], bool), ddivvdt, nneigh)
     return dict(nfail=nfail, xyz=xyz, vxyz=vxyz, axyz=axyz, m=m, h=h, rho=rho, omega=omega,
                 divv=divv, curlv=curlv, ddivvdt=ddivvdt, nneigh=nneigh, period=period)
 

@@ -66,13 +66,10 @@ def _gravity_min_image(self, sim, ev):
     """stages.Gravity with the period given to zeta and the minimum-image correction added."""
     p, tr, phys = sim.state.particles, sim.tree, sim.phys
     radkern, act = phys.kinfo.radkern, sim.active_mask()
-    zeta_pass(radkern, *self.soft, tr.start, tr.end, tr.right, tr.skip, tr.bmin,
-              tr.bmax, tr.hmax, tr.leaves, p.xyz, p.m, p.h, p.rho, sim.period, p.zeta, act)
-    quad, radius = node_quadrupoles_pass(tr.start, tr.end, tr.right, tr.leaves, tr.bmin,
-                                         tr.bmax, tr.mass, tr.com, p.xyz, p.m)
-    gravity_pass(phys.theta, radkern, *self.soft, tr.start, tr.end, tr.right,
-                 tr.skip, tr.bmin, tr.bmax, tr.hmax, tr.leaves, tr.mass, tr.com, quad,
-                 radius, p.xyz, p.m, p.h, p.axyz, p.poten, act)
+    zeta_pass(radkern, self.soft, tr, p.xyz, p.m, p.h, p.rho, sim.period, p.zeta, act)
+    quad, radius = node_quadrupoles_pass(tr, p.xyz, p.m)
+    gravity_pass(phys.theta, radkern, self.soft, tr, quad, radius, p.xyz, p.m, p.h, p.axyz,
+                 p.poten, act)
     if np.all(sim.period > 0):
         min_image_correction(p.xyz, p.m, p.h, sim.period, radkern, *self.soft,
                              p.axyz, p.poten, act)

@@ -35,6 +35,8 @@ rides on the pressure term (it does no thermodynamic work, so not in du/dt).  Th
 are added to ``axyz`` (which holds the gravity, or zero), and each particle's own timestep
 (Courant and force, PASA eqs. 71-73) uses the total.
 """
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit, prange
 
@@ -72,20 +74,61 @@ def cleaning_speed(overclean, compression, fast, h, divv):
     return overclean * fast + compression * h * max(-divv, 0.0)
 
 
-@njit(parallel=True, cache=True)
-def force_pass(kid, radkern, cnorm, beta, alpha_u, cond_signal, evolve_u, c_cour, c_force,
-               start, end, right, skip, bmin, bmax, hmax, leaves,
-               xyz, vxyz, u, m, h, rho, omega, pressure, cs, alpha, period,
-               axyz, dudt, dt_particle,
-               mhd, mhd_par, Bxyz, psi, divv, dBevoldt, dpsidt, divB, curlB, borve, selfgrav,
-               zeta, active, ibin, ibin_neigh):
-    """All derivatives of the ``active`` particles, added to ``axyz``.
+class ForceParams(NamedTuple):
+    """The scalar parameters of :func:`force_pass` (PASA eqs. 34-42, 71-73)."""
 
-    The MHD arrays (without ``mhd``) and ``zeta`` (without ``selfgrav``) may be empty and are
-    then not touched; ``borve`` (3, N), if not empty, receives each active particle's Borve
-    acceleration (already included in ``axyz``), for the caller's momentum correction.  ``ibin_neigh`` receives the largest timestep bin ``ibin`` among each
-    active particle's neighbours (for the timestep limiter).
+    beta: float            # viscosity beta
+    alpha_u: float         # conductivity alpha_u (0: off)
+    cond_signal: int       # SIGNAL_PRESSURE or SIGNAL_VELOCITY
+    evolve_u: bool         # compute du/dt
+    c_cour: float
+    c_force: float
+
+
+class MHDArrays(NamedTuple):
+    """The MHD inputs and outputs of :func:`force_pass`; without ``on`` the arrays may be
+    empty (:meth:`off`) and are not touched."""
+
+    on: bool
+    par: np.ndarray        # the MHD_* slots
+    B: np.ndarray          # (3, N) total field
+    psi: np.ndarray        # psi/c_h
+    dBevoldt: np.ndarray   # (3, N) d(B/rho)/dt
+    dpsidt: np.ndarray     # d(psi/c_h)/dt
+    divB: np.ndarray
+    curlB: np.ndarray      # (3, N)
+    borve: np.ndarray      # (3, N) or (3, 0): each particle's Borve acceleration
+
+    @classmethod
+    def off(cls) -> "MHDArrays":
+        e3, e = np.zeros((3, 0)), np.zeros(0)
+        return cls(False, np.zeros(MHD_NPAR), e3, e, e3, e, e, e3, e3)
+
+
+@njit(parallel=True, cache=True)
+def force_pass(kern, par, tree, gas, mhd_arrays, selfgrav, zeta, period, active, ibin,
+               dt_particle, ibin_neigh):
+    """All derivatives of the ``active`` particles, added to ``gas.axyz``.
+
+    ``kern`` is a :class:`starsph.tree.groups.KernelArgs`, ``par`` a :class:`ForceParams`,
+    ``tree`` the :class:`Tree` over ``gas`` (:class:`starsph.tree.groups.Gas`; writes axyz
+    and dudt), ``mhd_arrays`` an :class:`MHDArrays`; ``zeta`` (without ``selfgrav``) may be
+    empty.  ``mhd_arrays.borve``, if not empty, receives each active particle's Borve
+    acceleration (already included in ``axyz``), for the caller's momentum correction.
+    ``dt_particle`` receives each active particle's Courant/force step and ``ibin_neigh``
+    the largest timestep bin ``ibin`` among its neighbours (for the timestep limiter).
     """
+    kid, radkern, cnorm = kern.kid, kern.radkern, kern.cnorm
+    beta, alpha_u, cond_signal = par.beta, par.alpha_u, par.cond_signal
+    evolve_u, c_cour, c_force = par.evolve_u, par.c_cour, par.c_force
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax, leaves = tree.bmin, tree.bmax, tree.hmax, tree.leaves
+    xyz, vxyz, u, m, h = gas.xyz, gas.vxyz, gas.u, gas.m, gas.h
+    rho, omega, pressure, cs, alpha = gas.rho, gas.omega, gas.pressure, gas.cs, gas.alpha
+    divv, axyz, dudt = gas.divv, gas.axyz, gas.dudt
+    mhd, mhd_par, Bxyz, psi = mhd_arrays.on, mhd_arrays.par, mhd_arrays.B, mhd_arrays.psi
+    dBevoldt, dpsidt, divB = mhd_arrays.dBevoldt, mhd_arrays.dpsidt, mhd_arrays.divB
+    curlB, borve = mhd_arrays.curlB, mhd_arrays.borve
     alpha_B = mhd_par[MHD_ALPHA_B]
     sigma_clean = mhd_par[MHD_SIGMA]
     overclean = mhd_par[MHD_OVERCLEAN]

@@ -44,10 +44,8 @@ def tree_gravity(tree, xyz, m, h, kernel: str = "cubic", theta: float = DEFAULT_
     n = xyz.shape[1]
     acc = np.empty((3, n))
     phi = np.empty(n)
-    gravity_pass(float(theta), kernel_info(kernel).radkern, *softening_tables(kernel),
-                 tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax, tree.hmax,
-                 tree.leaves, tree.mass, tree.com, quad, radius, xyz, m, h, acc, phi,
-                 np.ones(n, np.bool_))
+    gravity_pass(float(theta), kernel_info(kernel).radkern, softening_tables(kernel), tree,
+                 quad, radius, xyz, m, h, acc, phi, np.ones(n, np.bool_))
     return acc, phi
 
 
@@ -71,10 +69,8 @@ def potential_energy(m, phi) -> float:
 def grad_softening(tree, xyz, m, h, rho, kernel: str = "cubic", period=None):
     """zeta_a of PM07 (eqs. 25-27) for every particle (N,); see :func:`zeta_pass`."""
     zeta = np.empty(xyz.shape[1])
-    zeta_pass(kernel_info(kernel).radkern, *softening_tables(kernel),
-              tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax, tree.hmax,
-              tree.leaves, xyz, m, h, rho, _OPEN if period is None else period, zeta,
-              np.ones(xyz.shape[1], np.bool_))
+    zeta_pass(kernel_info(kernel).radkern, softening_tables(kernel), tree, xyz, m, h, rho,
+              _OPEN if period is None else period, zeta, np.ones(xyz.shape[1], np.bool_))
     return zeta
 
 
@@ -85,18 +81,18 @@ def zeta_acceleration(tree, xyz, m, h, omega, zeta, kernel: str = "cubic", out=N
     It is the integrator's own term: the force loop run with zero pressure, velocity and
     dissipation, so that only the zeta term is left.
     """
-    from ..forces.force_loop import MHD_NPAR, force_pass
-    info = kernel_info(kernel)
+    from ..forces.force_loop import ForceParams, MHDArrays, force_pass
+    from ..tree.groups import Gas, KernelArgs
     n = xyz.shape[1]
     if out is None:
         out = np.zeros((3, n))
-    zeros, zeros3, empty, empty3 = np.zeros(n), np.zeros((3, n)), np.zeros(0), np.zeros((3, 0))
-    force_pass(info.kid, info.radkern, info.cnorm, 0.0, 0.0, 0, False, 0.3, 0.25,
-               tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax, tree.hmax,
-               tree.leaves, xyz, zeros3, zeros, m, h, np.ones(n), omega, zeros, zeros, zeros,
-               _OPEN if period is None else period, out, zeros.copy(), zeros.copy(),
-               False, np.zeros(MHD_NPAR), empty3, empty, zeros, empty3, empty, empty, empty3, empty3,
-               True, zeta, np.ones(n, np.bool_), np.zeros(n, np.int8), np.zeros(n, np.int8))
+    zeros = np.zeros(n)
+    gas = Gas.of(xyz=xyz, vxyz=np.zeros((3, n)), axyz=out, u=zeros, m=m, h=h, rho=np.ones(n),
+                 omega=omega, pressure=zeros, cs=zeros, alpha=zeros, divv=zeros,
+                 dudt=zeros.copy())
+    force_pass(KernelArgs.of(kernel_info(kernel)), ForceParams(0.0, 0.0, 0, False, 0.3, 0.25),
+               tree, gas, MHDArrays.off(), True, zeta, _OPEN if period is None else period,
+               np.ones(n, np.bool_), np.zeros(n, np.int8), zeros.copy(), np.zeros(n, np.int8))
     return out
 
 

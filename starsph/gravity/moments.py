@@ -26,12 +26,14 @@ QXX, QXY, QXZ, QYY, QYZ, QZZ = range(6)
 
 
 @njit(parallel=True, cache=True)
-def node_quadrupoles_pass(start, end, right, leaves, bmin, bmax, mass, com, xyz, m):
+def node_quadrupoles_pass(tree, xyz, m):
     """Traceless quadrupole (6, nnode) and bounding radius (nnode,) of every node.
 
-    Arguments are the arrays of a :class:`starsph.tree.Tree` and the particle positions (3, N)
-    and masses the tree was built with; see the module docstring for the definitions.
+    Arguments are a :class:`starsph.tree.Tree` and the particle positions (3, N) and masses
+    the tree was built with; see the module docstring for the definitions.
     """
+    start, end, right, leaves = tree.start, tree.end, tree.right, tree.leaves
+    bmin, bmax, mass, com = tree.bmin, tree.bmax, tree.mass, tree.com
     nnode = start.shape[0]
     quad = np.zeros((6, nnode))
     radius = np.zeros(nnode)
@@ -83,5 +85,4 @@ def node_quadrupoles(tree, xyz: np.ndarray, m: np.ndarray):
 
     ``xyz`` (3, N) and ``m`` (N,) must be the (Morton-sorted) arrays the tree was built from.
     """
-    return node_quadrupoles_pass(tree.start, tree.end, tree.right, tree.leaves, tree.bmin,
-                                 tree.bmax, tree.mass, tree.com, xyz, m)
+    return node_quadrupoles_pass(tree, xyz, m)

@@ -97,17 +97,19 @@ def pair_softened(r2, hi, hj, radkern, breaks, phi_poly, phi_inv, force_poly, fo
 
 
 @njit(parallel=True, cache=True)
-def gravity_pass(theta, radkern, breaks, phi_poly, phi_inv, force_poly, force_inv2,
-                 start, end, right, skip, bmin, bmax, hmax, leaves, mass, com, quad, radius,
-                 xyz, m, h, axyz, phi, active):
+def gravity_pass(theta, radkern, soft, tree, quad, radius, xyz, m, h, axyz, phi, active):
     """Softened self-gravity of the ``active`` particles by a tree walk per leaf (module docstring).
 
-    ``breaks .. force_inv2`` are ``softening_tables(kernel)``; ``start .. com`` the arrays of a
-    :class:`starsph.tree.Tree` (``hmax`` current for ``h``); ``quad, radius`` from
-    :func:`starsph.gravity.moments.node_quadrupoles`.  Fills ``axyz`` (3, N) with the
-    acceleration and ``phi`` (N,) with the potential (G = 1), overwriting them.
-    Returns the number of particle-node (multipole) and particle-particle interactions.
+    ``soft`` is ``softening_tables(kernel)``, ``tree`` a :class:`starsph.tree.Tree` (``hmax``
+    current for ``h``); ``quad, radius`` from :func:`starsph.gravity.moments.node_quadrupoles`.
+    Fills ``axyz`` (3, N) with the acceleration and ``phi`` (N,) with the potential (G = 1),
+    overwriting them.  Returns the number of particle-node (multipole) and particle-particle
+    interactions.
     """
+    breaks, phi_poly, phi_inv, force_poly, force_inv2 = soft
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax, leaves = tree.bmin, tree.bmax, tree.hmax, tree.leaves
+    mass, com = tree.mass, tree.com
     nnode = start.shape[0]
     theta2 = theta * theta
     nint_node = 0

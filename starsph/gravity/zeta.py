@@ -30,15 +30,17 @@ from .walk import softened_phi_force
 
 
 @njit(parallel=True, cache=True)
-def zeta_pass(radkern, breaks, phi_poly, phi_inv, force_poly, force_inv2,
-              start, end, right, skip, bmin, bmax, hmax, leaves, xyz, m, h, rho, period, zeta,
-              active):
+def zeta_pass(radkern, soft, tree, xyz, m, h, rho, period, zeta, active):
     """zeta_a = -1/(3 rho_a h_a) sum_b m_b (dphi~/dh)(r_ab/h_a) for every particle.
 
     The sum includes b = a (dphi~/dh(0) = -phi~(0)).  Fills ``zeta`` (N,), of dimension
     G x length^2; ``rho`` and ``h`` are the converged density and smoothing length of
-    ``starsph.density.density_pass`` (the tree's ``hmax`` current for ``h``).
+    ``starsph.density.density_pass`` (the :class:`Tree` ``tree``'s ``hmax`` current for
+    ``h``); ``soft`` is ``softening_tables(kernel)``.
     """
+    breaks, phi_poly, phi_inv, force_poly, force_inv2 = soft
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax, leaves = tree.bmin, tree.bmax, tree.hmax, tree.leaves
     for k in prange(leaves.shape[0]):
         leaf = leaves[k]
         s, e = start[leaf], end[leaf]

@@ -37,8 +37,7 @@ class BlockStepper:
         p, tr = sim.state.particles, sim.tree
         req = np.zeros(p.n, np.int64)
         required_bins(source, p.ibin.astype(np.int64), MAX_BIN_GAP, sim.phys.kinfo.radkern,
-                      tr.start, tr.end, tr.right, tr.skip, tr.bmin, tr.bmax, tr.hmax,
-                      tr.leaves, p.xyz, p.h, sim.period, req)
+                      tr, p.xyz, p.h, sim.period, req)
         return req
 
     def start_steps(self, mask, tick, floor=None):

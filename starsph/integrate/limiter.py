@@ -15,10 +15,11 @@ MAX_BIN_GAP = 2          # a factor 4 in dt (Saitoh & Makino 2009 use 4)
 
 
 @njit(cache=True)
-def required_bins(source, ibin, gap, radkern, start, end, right, skip, bmin, bmax, hmax, leaves,
-                  xyz, h, period, req):
+def required_bins(source, ibin, gap, radkern, tree, xyz, h, period, req):
     """req[j] = max(req[j], ibin[a] - gap) for every particle a in ``source`` and j inside
-    either kernel support (the pair test of the force loop)."""
+    either kernel support (the pair test of the force loop); ``tree`` is the :class:`Tree`."""
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax, leaves = tree.bmin, tree.bmax, tree.hmax, tree.leaves
     buf = np.empty(1024, np.int64)
     p0, p1, p2 = period[0], period[1], period[2]
     for k in range(leaves.shape[0]):

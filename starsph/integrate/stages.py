@@ -21,11 +21,12 @@ from ..density import density_pass
 from ..eos import BAROTROPIC, eos_pass
 from ..eos.barotropic import barotropic_pass
 from ..forces import cullen_dehnen_update, force_pass
-from ..forces.force_loop import TENSILE_NONE
+from ..forces.force_loop import TENSILE_NONE, ForceParams, MHDArrays
 from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
 from ..kernels.softening import softening_tables
 from ..physics_registry import enabled
 from ..tree import build_tree, morton_order, update_node_h
+from ..tree.groups import Gas, KernelArgs
 from .errors import SimulationError
 
 
@@ -131,12 +132,9 @@ class Density(Stage):
 
     def __call__(self, sim, ev):
         p, phys, tr = sim.state.particles, sim.phys, sim.tree
-        kinfo = phys.kinfo
-        nfail = density_pass(kinfo.kid, kinfo.radkern, kinfo.cnorm, phys.hfact, phys.tol_h,
-                             sim.hmax_allowed, tr.start, tr.end, tr.right, tr.skip, tr.bmin,
-                             tr.bmax, tr.hmax, tr.leaves, p.xyz, p.vxyz, p.axyz, p.m, p.h,
-                             sim.period, sim.active_mask(), p.rho, p.omega, p.divv,
-                             p.curlvxyz, self.ddivvdt, self.nneigh)
+        nfail = density_pass(KernelArgs.of(phys.kinfo), phys.hfact, phys.tol_h,
+                             sim.hmax_allowed, tr, Gas.from_particles(p), sim.period,
+                             sim.active_mask(), self.ddivvdt, self.nneigh)
         if nfail:
             raise SimulationError(
                 f"smoothing-length iteration failed for {nfail} particle(s) at t = "
@@ -210,14 +208,10 @@ class Gravity(Stage):
     def __call__(self, sim, ev):
         p, tr, phys = sim.state.particles, sim.tree, sim.phys
         radkern, act = phys.kinfo.radkern, sim.active_mask()
-        zeta_pass(radkern, *self.soft, tr.start, tr.end, tr.right, tr.skip, tr.bmin,
-                  tr.bmax, tr.hmax, tr.leaves, p.xyz, p.m, p.h, p.rho, self.no_period, p.zeta,
-                  act)
-        quad, radius = node_quadrupoles_pass(tr.start, tr.end, tr.right, tr.leaves, tr.bmin,
-                                             tr.bmax, tr.mass, tr.com, p.xyz, p.m)
-        gravity_pass(phys.theta, radkern, *self.soft, tr.start, tr.end, tr.right,
-                     tr.skip, tr.bmin, tr.bmax, tr.hmax, tr.leaves, tr.mass, tr.com, quad,
-                     radius, p.xyz, p.m, p.h, p.axyz, p.poten, act)
+        zeta_pass(radkern, self.soft, tr, p.xyz, p.m, p.h, p.rho, self.no_period, p.zeta, act)
+        quad, radius = node_quadrupoles_pass(tr, p.xyz, p.m)
+        gravity_pass(phys.theta, radkern, self.soft, tr, quad, radius, p.xyz, p.m, p.h, p.axyz,
+                     p.poten, act)
 
 
 class NoGravity(Stage):
@@ -244,6 +238,8 @@ class Forces(Stage):
 
     def __init__(self, phys, n, courant):
         self.courant = courant                   # constraints.CourantForce: receives dt
+        self.par = ForceParams(phys.beta, phys.alpha_u if phys.evolve_u else 0.0,
+                               phys.cond_signal, True, phys.c_cour, phys.c_force)
         self.ibin_neigh = np.zeros(n, np.int8)
         self.borve = np.zeros((3, 0))            # Borve accelerations of the last evaluation
         self.no_zeta = np.zeros(0)
@@ -253,30 +249,23 @@ class Forces(Stage):
 
     def _mhd_arrays(self, p, phys):
         """B, psi/c_h and the MHD outputs for the force loop (empty stand-ins without MHD)."""
-        empty3, empty = np.zeros((3, 0)), np.zeros(0)
         if not phys.mhd:
-            return empty3, empty, empty3, empty, empty, empty3, empty3
-        borve = empty3
+            return MHDArrays.off()
+        borve = np.zeros((3, 0))
         if phys.tensile != TENSILE_NONE:
             if self.borve.shape[1] != p.n:
                 self.borve = np.zeros((3, p.n))
             borve = self.borve
-        return p.Bxyz, p.psi, p.dBevoldt, p.dpsidt, p.divB, p.curlBxyz, borve
+        return MHDArrays(True, phys.mhd_par, p.Bxyz, p.psi, p.dBevoldt, p.dpsidt, p.divB,
+                         p.curlBxyz, borve)
 
     def __call__(self, sim, ev):
-        p, phys, tr = sim.state.particles, sim.phys, sim.tree
-        kinfo = phys.kinfo
-        mhd = self._mhd_arrays(p, phys)
+        p, phys = sim.state.particles, sim.phys
         ibin = p.ibin if "individual" in p.features else np.zeros(p.n, np.int8)
-        force_pass(kinfo.kid, kinfo.radkern, kinfo.cnorm, phys.beta,
-                   phys.alpha_u if phys.evolve_u else 0.0, phys.cond_signal, True,
-                   phys.c_cour, phys.c_force,
-                   tr.start, tr.end, tr.right, tr.skip, tr.bmin, tr.bmax, tr.hmax, tr.leaves,
-                   p.xyz, p.vxyz, p.u, p.m, p.h, p.rho, p.omega, p.pressure, p.cs, p.alpha,
-                   sim.period, p.axyz, p.dudt, self.courant.dt,
-                   phys.mhd, phys.mhd_par, *mhd[:2], p.divv, *mhd[2:],
-                   phys.gravity, p.zeta if phys.gravity else self.no_zeta, sim.active_mask(),
-                   ibin, self.ibin_neigh)
+        force_pass(KernelArgs.of(phys.kinfo), self.par, sim.tree, Gas.from_particles(p),
+                   self._mhd_arrays(p, phys), phys.gravity,
+                   p.zeta if phys.gravity else self.no_zeta, sim.period, sim.active_mask(),
+                   ibin, self.courant.dt, self.ibin_neigh)
 
 
 class ExternalFieldInduction(Stage):

@@ -20,9 +20,10 @@ from .walk import collect_candidates, min_image
 
 
 @njit(cache=True)
-def _leaf_rows(leaf, radkern, start, end, right, skip, bmin, bmax, hmax, xyz, h, period, buf,
-               offsets, neighbours, fill):
+def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, offsets, neighbours, fill):
     """Count (``fill`` false) or write the rows of the particles of one leaf."""
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax = tree.bmin, tree.bmax, tree.hmax
     s, e = start[leaf], end[leaf]
     hleaf = 0.0
     for i in range(s, e):
@@ -48,12 +49,11 @@ def _leaf_rows(leaf, radkern, start, end, right, skip, bmin, bmax, hmax, xyz, h,
 
 
 @njit(parallel=True, cache=True)
-def _pass(fill, radkern, start, end, right, skip, bmin, bmax, hmax, leaves, xyz, h, period,
-          offsets, neighbours):
+def _pass(fill, radkern, tree, xyz, h, period, offsets, neighbours):
+    leaves = tree.leaves
     for k in prange(leaves.shape[0]):
         buf = np.empty(1024, np.int64)
-        _leaf_rows(leaves[k], radkern, start, end, right, skip, bmin, bmax, hmax, xyz, h,
-                   period, buf, offsets, neighbours, fill)
+        _leaf_rows(leaves[k], radkern, tree, xyz, h, period, buf, offsets, neighbours, fill)
 
 
 def neighbour_lists(tree: Tree, xyz: np.ndarray, h: np.ndarray, period: np.ndarray,
@@ -65,8 +65,7 @@ def neighbour_lists(tree: Tree, xyz: np.ndarray, h: np.ndarray, period: np.ndarr
     """
     n = xyz.shape[1]
     offsets = np.zeros(n + 1, np.int64)
-    args = (radkern, tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax,
-            tree.hmax, tree.leaves, xyz, h, np.asarray(period, np.float64))
+    args = (float(radkern), tree, xyz, h, np.asarray(period, np.float64))
     _pass(False, *args, offsets, np.zeros(0, np.int64))
     np.cumsum(offsets, out=offsets)
     neighbours = np.empty(offsets[-1], np.int64)
