@@ -21,8 +21,11 @@ MAX_ITER = 100
 
 
 @njit(cache=True)
-def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out):
-    """Neighbour sums for particle i at smoothing length hi; fills ``out`` (15 numbers)."""
+def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out, sel, sep):
+    """Neighbour sums for particle i at smoothing length hi; fills ``out`` (13 numbers).
+
+    The candidates inside the kernel are first gathered, in order, into ``sel`` with their
+    separations in ``sep`` (4, >= ncand) without a branch; the sums then run over those."""
     xi, yi, zi = xyz[0, i], xyz[1, i], xyz[2, i]
     vxi, vyi, vzi = vxyz[0, i], vxyz[1, i], vxyz[2, i]
     axi, ayi, azi = axyz[0, i], axyz[1, i], axyz[2, i]
@@ -40,9 +43,12 @@ def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, o
         dy = min_image(yi - xyz[1, j], p1)
         dz = min_image(zi - xyz[2, j], p2)
         r2 = dx * dx + dy * dy + dz * dz
-        if r2 >= rlim2:
-            continue
-        nneigh += 1
+        sel[nneigh] = j
+        sep[0, nneigh], sep[1, nneigh], sep[2, nneigh], sep[3, nneigh] = dx, dy, dz, r2
+        nneigh += r2 < rlim2
+    for c in range(nneigh):
+        j = sel[c]
+        dx, dy, dz, r2 = sep[0, c], sep[1, c], sep[2, c], sep[3, c]
         r = np.sqrt(r2)
         q = r * hinv
         f, df = kernel_fdf(kid, q)
@@ -94,6 +100,8 @@ def density_pass(kern, hfact, tol, hmax_allowed, tree, gas, period, active, ddiv
         s, e = start[leaf], end[leaf]
         buf = np.empty(1024, np.int64)
         out = np.empty(13)
+        sel = np.empty(0, np.int64)
+        sep = np.empty((4, 0))
         done = np.zeros(e - s, np.bool_)
         hsearch = 0.0
         for i in range(s, e):
@@ -106,6 +114,9 @@ def density_pass(kern, hfact, tol, hmax_allowed, tree, gas, period, active, ddiv
         for attempt in range(MAX_ITER):
             buf, ncand = collect_candidates(leaf, radkern * hsearch, False, radkern, start, end,
                                             right, skip, bmin, bmax, hmax, xyz, h, period, buf)
+            if sel.shape[0] < ncand:
+                sel = np.empty(buf.shape[0], np.int64)
+                sep = np.empty((4, buf.shape[0]))
             hneed = 0.0
             for i in range(s, e):
                 if done[i - s]:
@@ -113,7 +124,8 @@ def density_pass(kern, hfact, tol, hmax_allowed, tree, gas, period, active, ddiv
                 hi = h[i]
                 rhoh_coef = m[i] * hfact ** 3
                 for it in range(MAX_ITER):
-                    _sums(i, hi, buf, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out)
+                    _sums(i, hi, buf, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out,
+                          sel, sep)
                     rhoh = rhoh_coef / hi ** 3
                     func = out[0] - rhoh
                     dfunc = out[1] + 3.0 * rhoh / hi      # = 3 rhoh Omega / h
