@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels.shapes import kernel_fdf
-from .tree.walk import collect_candidates, min_image
+from .tree.walk import collect_candidates, gather_within, pair_scratch
 
 MAX_ITER = 100
 
@@ -23,29 +23,15 @@ MAX_ITER = 100
 @njit(cache=True)
 def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out, sel, sep):
     """Neighbour sums for particle i at smoothing length hi; fills ``out`` (13 numbers).
-
-    The candidates inside the kernel are first gathered, in order, into ``sel`` with their
-    separations in ``sep`` (4, >= ncand) without a branch; the sums then run over those."""
-    xi, yi, zi = xyz[0, i], xyz[1, i], xyz[2, i]
+    ``sel``, ``sep``: scratch for :func:`starsph.tree.walk.gather_within`."""
     vxi, vyi, vzi = vxyz[0, i], vxyz[1, i], vxyz[2, i]
     axi, ayi, azi = axyz[0, i], axyz[1, i], axyz[2, i]
-    p0, p1, p2 = period[0], period[1], period[2]
-    rlim2 = (radkern * hi) ** 2
     hinv = 1.0 / hi
     rho = 0.0
     drhodh = 0.0
     g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
     diva = 0.0
-    nneigh = 0
-    for c in range(ncand):
-        j = cand[c]
-        dx = min_image(xi - xyz[0, j], p0)
-        dy = min_image(yi - xyz[1, j], p1)
-        dz = min_image(zi - xyz[2, j], p2)
-        r2 = dx * dx + dy * dy + dz * dz
-        sel[nneigh] = j
-        sep[0, nneigh], sep[1, nneigh], sep[2, nneigh], sep[3, nneigh] = dx, dy, dz, r2
-        nneigh += r2 < rlim2
+    nneigh = gather_within(i, (radkern * hi) ** 2, cand, ncand, xyz, period, sel, sep)
     for c in range(nneigh):
         j = sel[c]
         dx, dy, dz, r2 = sep[0, c], sep[1, c], sep[2, c], sep[3, c]
@@ -114,9 +100,7 @@ def density_pass(kern, hfact, tol, hmax_allowed, tree, gas, period, active, ddiv
         for attempt in range(MAX_ITER):
             buf, ncand = collect_candidates(leaf, radkern * hsearch, False, radkern, start, end,
                                             right, skip, bmin, bmax, hmax, xyz, h, period, buf)
-            if sel.shape[0] < ncand:
-                sel = np.empty(buf.shape[0], np.int64)
-                sep = np.empty((4, buf.shape[0]))
+            sel, sep = pair_scratch(sel, sep, ncand)
             hneed = 0.0
             for i in range(s, e):
                 if done[i - s]:

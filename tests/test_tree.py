@@ -441,3 +441,38 @@ def test_csr_neighbour_lists_match_brute_force(periodic, clustered):
     for i in range(n):
         row = nbrs[offsets[i]:offsets[i + 1]]
         assert np.array_equal(row, np.flatnonzero(want[i])), f"row {i}"
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_gather_within_matches_brute_force(periodic):
+    """gather_within keeps, in candidate order, exactly the candidates j of particle i with
+    |x_i - x_j| < R h_i (minimum image), with x_i - x_j and r^2 as the brute-force arithmetic
+    gives them (bit for bit), starting from scratch arrays too small to hold them."""
+    from starsph.tree.walk import gather_within, pair_scratch
+    radkern = 2.0
+    rng = np.random.default_rng(50 + periodic)
+    n = 1200
+    period = np.full(3, BOX) if periodic else np.zeros(3)
+    xyz = make_positions(rng, n, clustered=True, periodic=periodic)
+    h = variable_h(rng, xyz, period, hcap=0.24 * BOX if periodic else None)
+    _, _, xyz, h, _, tree = sort_and_build(xyz, h, np.full(n, 1.0 / n), 16, periodic)
+    dx = separations(xyz, period)
+    r2 = np.sum(dx * dx, axis=0)
+    buf = np.empty(1024, np.int64)
+    nwrapped = 0
+    for leaf in tree.leaves:
+        s, e = tree.start[leaf], tree.end[leaf]
+        buf, ncand = collect_candidates(leaf, radkern * h[s:e].max(), False, radkern, tree.start,
+                                        tree.end, tree.right, tree.skip, tree.bmin, tree.bmax,
+                                        tree.hmax, xyz, h, period, buf)
+        cand = buf[:ncand]
+        sel, sep = pair_scratch(np.empty(1, np.int64), np.empty((4, 1)), ncand)
+        for i in range(s, e):
+            rlim2 = (radkern * h[i]) ** 2
+            count = gather_within(i, rlim2, buf, ncand, xyz, period, sel, sep)
+            want = cand[r2[i, cand] < rlim2]
+            assert np.array_equal(sel[:count], want), f"particle {i}"
+            assert np.array_equal(sep[:3, :count], dx[:, i, want])
+            assert np.array_equal(sep[3, :count], r2[i, want])
+            nwrapped += int(np.count_nonzero(np.abs(xyz[:, i, None] - xyz[:, want]) > 0.5 * BOX))
+    assert (nwrapped > 0) == periodic            # the periodic case does cross the boundary

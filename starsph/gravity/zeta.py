@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..tree.walk import collect_candidates, min_image
+from ..tree.walk import collect_candidates, gather_within, pair_scratch
 from .walk import softened_phi_force
 
 
@@ -50,24 +50,17 @@ def zeta_pass(radkern, soft, tree, xyz, m, h, rho, period, zeta, active):
             hleaf = max(hleaf, h[i])
         buf, ncand = collect_candidates(leaf, radkern * hleaf, False, radkern, start, end, right,
                                         skip, bmin, bmax, hmax, xyz, h, period, buf)
-        p0, p1, p2 = period[0], period[1], period[2]
+        sel, sep = pair_scratch(np.empty(0, np.int64), np.empty((4, 0)), ncand)
         for i in range(s, e):
             if not active[i]:
                 continue
-            xi, yi, zi = xyz[0, i], xyz[1, i], xyz[2, i]
             hi = h[i]
             hinv = 1.0 / hi
-            rlim2 = (radkern * hi) ** 2
+            nb = gather_within(i, (radkern * hi) ** 2, buf, ncand, xyz, period, sel, sep)
             acc = 0.0
-            for c in range(ncand):
-                j = buf[c]
-                dx = min_image(xi - xyz[0, j], p0)
-                dy = min_image(yi - xyz[1, j], p1)
-                dz = min_image(zi - xyz[2, j], p2)
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= rlim2:
-                    continue
-                q = np.sqrt(r2) * hinv
+            for c in range(nb):
+                j = sel[c]
+                q = np.sqrt(sep[3, c]) * hinv
                 ph, f = softened_phi_force(q, breaks, phi_poly, phi_inv, force_poly, force_inv2)
                 acc -= m[j] * (ph + q * f)              # dphi~/dh = -(phi~ + q f~), PM07 eq. A5
             zeta[i] = -acc / (3.0 * rho[i] * hi)

@@ -78,3 +78,35 @@ def collect_candidates(leaf, radius, symmetric, radkern, start, end, right, skip
                 count += 1
         node = skip[node]
     return buf, count
+
+
+@njit(cache=True)
+def gather_within(i, rlim2, cand, ncand, xyz, period, sel, sep):
+    """The candidates j of particle i with r_ij^2 < rlim2 (minimum image), in candidate order:
+    their indices in ``sel`` and (dx, dy, dz, r^2) of x_i - x_j in ``sep`` (4, >= ncand).
+
+    Returns their number.  Written without a branch on the test, which is about as likely to
+    fail as to pass, so that the pair loops that follow run over true neighbours only.
+    """
+    xi, yi, zi = xyz[0, i], xyz[1, i], xyz[2, i]
+    p0, p1, p2 = period[0], period[1], period[2]
+    n = 0
+    for c in range(ncand):
+        j = cand[c]
+        dx = min_image(xi - xyz[0, j], p0)
+        dy = min_image(yi - xyz[1, j], p1)
+        dz = min_image(zi - xyz[2, j], p2)
+        r2 = dx * dx + dy * dy + dz * dz
+        sel[n] = j
+        sep[0, n], sep[1, n], sep[2, n], sep[3, n] = dx, dy, dz, r2
+        n += r2 < rlim2
+    return n
+
+
+@njit(cache=True)
+def pair_scratch(sel, sep, ncand):
+    """``sel``, ``sep`` for :func:`gather_within`, enlarged if they hold fewer than ncand."""
+    if sel.shape[0] < ncand:
+        sel = np.empty(2 * ncand, np.int64)
+        sep = np.empty((4, 2 * ncand))
+    return sel, sep
