@@ -1,4 +1,18 @@
-"""Stackless tree walks that gather neighbour candidates for a group of particles (a leaf)."""
+"""The neighbour layer: stackless tree walks that gather neighbour candidates for a group of
+particles (a leaf), and the gather of one particle's neighbours among them.
+
+Every pair loop has the same skeleton: for each leaf (in parallel), the candidates of
+:func:`collect_candidates` within the kernel support of the leaf's largest h (``symmetric``:
+or within the neighbour's own support), then, per particle, the pairs inside the support.
+The density and zeta passes take their pairs from :func:`gather_within`; the force loop,
+the limiter and the CSR lists (:mod:`.neighbours`) test r < R max(h_i, h_j) in their own
+loops.  The per-pair bodies stay in their modules, written out: a generic walker taking the
+body as a first-class function needs each body's per-particle state (the force loop keeps
+about twenty running sums) passed through a tuple, and a branch-free gather in front of the
+force loop made it 3 % faster on Sedov and 6 % slower on Orszag-Tang (docs/benchmarks.md).
+Candidate lists are in tree order, so any superset of the true neighbours gives the same
+sums to the bit.
+"""
 import numpy as np
 from numba import njit
 
@@ -15,6 +29,22 @@ def interval_gap(lo_a, hi_a, lo_b, hi_b, period):
         g = d - 0.5 * (hi_a - lo_a) - 0.5 * (hi_b - lo_b)
     else:
         g = max(lo_b - hi_a, lo_a - hi_b)
+    return max(g, 0.0)
+
+
+@njit(cache=True, inline="always")
+def point_gap(lo, hi, centre, half, x, period):
+    """:func:`interval_gap` of [lo, hi] (centre, half-width given) and the point x, with the
+    same arithmetic (0.5 (x + x) = x and x - x = 0 exactly)."""
+    if period > 0.0:
+        d = abs(centre - x)
+        if d >= period:
+            d %= period
+        if d > 0.5 * period:
+            d = period - d
+        g = d - half
+    else:
+        g = max(x - hi, lo - x)
     return max(g, 0.0)
 
 
@@ -41,6 +71,8 @@ def collect_candidates(leaf, radius, symmetric, radkern, start, end, right, skip
     lo0, lo1, lo2 = bmin[0, leaf], bmin[1, leaf], bmin[2, leaf]
     hi0, hi1, hi2 = bmax[0, leaf], bmax[1, leaf], bmax[2, leaf]
     p0, p1, p2 = period[0], period[1], period[2]
+    c0, c1, c2 = 0.5 * (lo0 + hi0), 0.5 * (lo1 + hi1), 0.5 * (lo2 + hi2)
+    w0, w1, w2 = 0.5 * (hi0 - lo0), 0.5 * (hi1 - lo1), 0.5 * (hi2 - lo2)
     nnode = start.shape[0]
     count = 0
     node = 0
@@ -64,18 +96,17 @@ def collect_candidates(leaf, radius, symmetric, radkern, start, end, right, skip
             new = np.empty(2 * buf.shape[0] + (end[node] - start[node]), np.int64)
             new[:count] = buf[:count]
             buf = new
-        for j in range(start[node], end[node]):
-            g0 = interval_gap(lo0, hi0, xyz[0, j], xyz[0, j], p0)
-            g1 = interval_gap(lo1, hi1, xyz[1, j], xyz[1, j], p1)
-            g2 = interval_gap(lo2, hi2, xyz[2, j], xyz[2, j], p2)
+        for j in range(start[node], end[node]):      # no branch on the test (see gather_within)
+            g0 = point_gap(lo0, hi0, c0, w0, xyz[0, j], p0)
+            g1 = point_gap(lo1, hi1, c1, w1, xyz[1, j], p1)
+            g2 = point_gap(lo2, hi2, c2, w2, xyz[2, j], p2)
             gap2 = g0 * g0 + g1 * g1 + g2 * g2
             r2 = r2self
             if symmetric:
                 rj = radkern * h[j]
                 r2 = max(r2, rj * rj)
-            if gap2 < r2:
-                buf[count] = j
-                count += 1
+            buf[count] = j
+            count += gap2 < r2
         node = skip[node]
     return buf, count
 
