@@ -15,34 +15,26 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels.shapes import kernel_fdf
-from .tree.walk import collect_candidates, min_image
+from .tree.walk import collect_candidates, gather_within, pair_scratch
 
 MAX_ITER = 100
 
 
 @njit(cache=True)
-def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out):
-    """Neighbour sums for particle i at smoothing length hi; fills ``out`` (15 numbers)."""
-    xi, yi, zi = xyz[0, i], xyz[1, i], xyz[2, i]
+def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out, sel, sep):
+    """Neighbour sums for particle i at smoothing length hi; fills ``out`` (13 numbers).
+    ``sel``, ``sep``: scratch for :func:`starsph.tree.walk.gather_within`."""
     vxi, vyi, vzi = vxyz[0, i], vxyz[1, i], vxyz[2, i]
     axi, ayi, azi = axyz[0, i], axyz[1, i], axyz[2, i]
-    p0, p1, p2 = period[0], period[1], period[2]
-    rlim2 = (radkern * hi) ** 2
     hinv = 1.0 / hi
     rho = 0.0
     drhodh = 0.0
     g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
     diva = 0.0
-    nneigh = 0
-    for c in range(ncand):
-        j = cand[c]
-        dx = min_image(xi - xyz[0, j], p0)
-        dy = min_image(yi - xyz[1, j], p1)
-        dz = min_image(zi - xyz[2, j], p2)
-        r2 = dx * dx + dy * dy + dz * dz
-        if r2 >= rlim2:
-            continue
-        nneigh += 1
+    nneigh = gather_within(i, (radkern * hi) ** 2, cand, ncand, xyz, period, sel, sep)
+    for c in range(nneigh):
+        j = sel[c]
+        dx, dy, dz, r2 = sep[0, c], sep[1, c], sep[2, c], sep[3, c]
         r = np.sqrt(r2)
         q = r * hinv
         f, df = kernel_fdf(kid, q)
@@ -75,20 +67,27 @@ def _sums(i, hi, cand, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, o
 
 
 @njit(parallel=True, cache=True)
-def density_pass(kid, radkern, cnorm, hfact, tol, hmax_allowed, start, end, right, skip, bmin,
-                 bmax, hmax, leaves, xyz, vxyz, axyz, m, h, period, active,
-                 rho, omega, divv, curlv, ddivvdt, nneigh):
+def density_pass(kern, hfact, tol, hmax_allowed, tree, gas, period, active, ddivvdt, nneigh):
     """Solve h and rho for every ``active`` particle; returns the number that failed.
 
-    ``h`` holds the initial guesses on entry and the solution on exit; inactive particles
-    (individual timesteps) keep their values.
+    ``kern`` is a :class:`starsph.tree.groups.KernelArgs`, ``tree`` the :class:`Tree` over
+    ``gas`` (:class:`starsph.tree.groups.Gas`: reads xyz, vxyz, axyz, m; writes h, rho,
+    omega, divv, curlv).  ``gas.h`` holds the initial guesses on entry and the solution on
+    exit; inactive particles (individual timesteps) keep their values.
     """
+    kid, radkern, cnorm = kern.kid, kern.radkern, kern.cnorm
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax, leaves = tree.bmin, tree.bmax, tree.hmax, tree.leaves
+    xyz, vxyz, axyz, m, h = gas.xyz, gas.vxyz, gas.axyz, gas.m, gas.h
+    rho, omega, divv, curlv = gas.rho, gas.omega, gas.divv, gas.curlv
     nfail = 0
     for k in prange(leaves.shape[0]):
         leaf = leaves[k]
         s, e = start[leaf], end[leaf]
         buf = np.empty(1024, np.int64)
         out = np.empty(13)
+        sel = np.empty(0, np.int64)
+        sep = np.empty((4, 0))
         done = np.zeros(e - s, np.bool_)
         hsearch = 0.0
         for i in range(s, e):
@@ -101,6 +100,7 @@ def density_pass(kid, radkern, cnorm, hfact, tol, hmax_allowed, start, end, righ
         for attempt in range(MAX_ITER):
             buf, ncand = collect_candidates(leaf, radkern * hsearch, False, radkern, start, end,
                                             right, skip, bmin, bmax, hmax, xyz, h, period, buf)
+            sel, sep = pair_scratch(sel, sep, ncand)
             hneed = 0.0
             for i in range(s, e):
                 if done[i - s]:
@@ -108,7 +108,8 @@ def density_pass(kid, radkern, cnorm, hfact, tol, hmax_allowed, start, end, righ
                 hi = h[i]
                 rhoh_coef = m[i] * hfact ** 3
                 for it in range(MAX_ITER):
-                    _sums(i, hi, buf, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out)
+                    _sums(i, hi, buf, ncand, kid, radkern, cnorm, xyz, vxyz, axyz, m, period, out,
+                          sel, sep)
                     rhoh = rhoh_coef / hi ** 3
                     func = out[0] - rhoh
                     dfunc = out[1] + 3.0 * rhoh / hi      # = 3 rhoh Omega / h

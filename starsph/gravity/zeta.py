@@ -25,20 +25,22 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..tree.walk import collect_candidates, min_image
+from ..tree.walk import collect_candidates, gather_within, pair_scratch
 from .walk import softened_phi_force
 
 
 @njit(parallel=True, cache=True)
-def zeta_pass(radkern, breaks, phi_poly, phi_inv, force_poly, force_inv2,
-              start, end, right, skip, bmin, bmax, hmax, leaves, xyz, m, h, rho, period, zeta,
-              active):
+def zeta_pass(radkern, soft, tree, xyz, m, h, rho, period, zeta, active):
     """zeta_a = -1/(3 rho_a h_a) sum_b m_b (dphi~/dh)(r_ab/h_a) for every particle.
 
     The sum includes b = a (dphi~/dh(0) = -phi~(0)).  Fills ``zeta`` (N,), of dimension
     G x length^2; ``rho`` and ``h`` are the converged density and smoothing length of
-    ``starsph.density.density_pass`` (the tree's ``hmax`` current for ``h``).
+    ``starsph.density.density_pass`` (the :class:`Tree` ``tree``'s ``hmax`` current for
+    ``h``); ``soft`` is ``softening_tables(kernel)``.
     """
+    breaks, phi_poly, phi_inv, force_poly, force_inv2 = soft
+    start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
+    bmin, bmax, hmax, leaves = tree.bmin, tree.bmax, tree.hmax, tree.leaves
     for k in prange(leaves.shape[0]):
         leaf = leaves[k]
         s, e = start[leaf], end[leaf]
@@ -48,24 +50,17 @@ def zeta_pass(radkern, breaks, phi_poly, phi_inv, force_poly, force_inv2,
             hleaf = max(hleaf, h[i])
         buf, ncand = collect_candidates(leaf, radkern * hleaf, False, radkern, start, end, right,
                                         skip, bmin, bmax, hmax, xyz, h, period, buf)
-        p0, p1, p2 = period[0], period[1], period[2]
+        sel, sep = pair_scratch(np.empty(0, np.int64), np.empty((4, 0)), ncand)
         for i in range(s, e):
             if not active[i]:
                 continue
-            xi, yi, zi = xyz[0, i], xyz[1, i], xyz[2, i]
             hi = h[i]
             hinv = 1.0 / hi
-            rlim2 = (radkern * hi) ** 2
+            nb = gather_within(i, (radkern * hi) ** 2, buf, ncand, xyz, period, sel, sep)
             acc = 0.0
-            for c in range(ncand):
-                j = buf[c]
-                dx = min_image(xi - xyz[0, j], p0)
-                dy = min_image(yi - xyz[1, j], p1)
-                dz = min_image(zi - xyz[2, j], p2)
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= rlim2:
-                    continue
-                q = np.sqrt(r2) * hinv
+            for c in range(nb):
+                j = sel[c]
+                q = np.sqrt(sep[3, c]) * hinv
                 ph, f = softened_phi_force(q, breaks, phi_poly, phi_inv, force_poly, force_inv2)
                 acc -= m[j] * (ph + q * f)              # dphi~/dh = -(phi~ + q f~), PM07 eq. A5
             zeta[i] = -acc / (3.0 * rho[i] * hi)
