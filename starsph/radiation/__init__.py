@@ -7,10 +7,11 @@ The gas specific energy u and the radiation energy per unit mass xi = E/rho evol
     rho D u/Dt  = -p div v + (dissipation) - c kappa_P rho (a T_g^4 - E),
 
 with F = -(c lambda / (kappa_R rho)) grad E, the Levermore & Pomraning (1981) flux limiter and
-Eddington tensor (:mod:`.limiter`).  The diffusion and the gas-radiation exchange are
-integrated by backward Euler over a step, operator-split from the hydrodynamics
-(:mod:`.implicit`, run by :mod:`.stage`; grad v : P and the radiation force are not yet
-included): u is eliminated particle by particle, and the symmetric positive-definite
+Eddington tensor (:mod:`.limiter`); the gas feels the force of the radiation.  The work term
+and the force are those of the isotropic radiation pressure lambda E (:mod:`.pressure`).  The
+diffusion, the gas-radiation exchange and the work are integrated implicitly over a step,
+operator-split from the hydrodynamics (:mod:`.implicit`, run by :mod:`.stage`; the force is a
+derivative stage): u is eliminated particle by particle, and the symmetric positive-definite
 system for E, laid out row by row in tree order on the CSR neighbour lists of
 :mod:`starsph.tree.neighbours`, is solved with a PETSc Krylov method (:mod:`.solver`).
 Opacities: :mod:`.opacity`; the ideal gas u = c_v T: :mod:`.gas`; the ``radiation:`` config

@@ -235,10 +235,11 @@ class RadiationConfig(_Model):
         "Picard iteration of the implicit step"))
     boundary: BoundaryConfig = Field(default_factory=BoundaryConfig, description=(
         "Boundary particles held at an ambient radiation temperature"))
-    radiation_force: bool = Field(False, description=(
-        "Add the radiation force per unit mass, -lambda grad E / rho, to the gas (not "
-        "implemented yet: false, the radiation exchanges energy with static or slowly moving "
-        "gas only)"))
+    radiation_force: bool = Field(True, description=(
+        "Add the force of the radiation pressure lambda E to the gas (-grad(E/3)/rho in "
+        "optically thick gas, vanishing with the opacity in thin gas); its work on the "
+        "radiation is always in the update, and with false the kinetic energy does not get "
+        "what the radiation loses by it"))
     initial: InitialConfig = Field(default_factory=InitialConfig, description=(
         "Initial radiation field"))
     dt_exchange: Optional[float] = Field(0.01, gt=0, le=1, description=(
@@ -264,10 +265,6 @@ class RadiationConfig(_Model):
     def _check(self):
         if self.mode == "explicit":
             raise ValueError("radiation.mode explicit is not implemented yet: use implicit")
-        if self.radiation_force:
-            raise ValueError("radiation.radiation_force true is not implemented yet (the force "
-                             "-lambda grad E / rho on the gas): set radiation.radiation_force: "
-                             "false")
         if self.enabled:
             return self
         default = _defaults()

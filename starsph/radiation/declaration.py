@@ -6,7 +6,9 @@ xi = E/rho and those derived from (rho, u, xi), the code-unit :class:`.config.Ra
 
 Radiation has no explicitly evolved pair and no per-particle constraint: xi changes only in the
 implicit update after each step or block (Whitehouse & Bate 2004, MNRAS 350, 1078), which also
-caps the next step or block (``dt_limit``, :meth:`.stage.RadiationUpdate.limit_step`).
+caps the next step or block (``dt_limit``, :meth:`.stage.RadiationUpdate.limit_step`).  Its one
+derivative stage, after the forces (:class:`.stage.RadiationWork`), adds the force of the
+radiation pressure and integrates the div v whose work the update applies.
 """
 from __future__ import annotations
 
@@ -41,6 +43,11 @@ def _params(cfg, units):
 def _check_run(run):
     from .config import check_run
     check_run(run)
+
+
+def _stages(sim):
+    from .stage import RadiationWork
+    return [("forces", RadiationWork(sim, sim.phys.radiation.radiation_force))]
 
 
 def _attach(sim):
@@ -92,4 +99,5 @@ DECLARATION = PhysicsDeclaration(
     name="radiation", section="starsph.radiation.config:RadiationConfig",
     description="Radiation: flux-limited diffusion",
     fields=FIELDS, params=_params, check_run=_check_run, attach=_attach, split=True,
+    stages=_stages,
     ev_columns=EV_COLUMNS, energy_columns=("erad",), budget_columns=("eboundary",))

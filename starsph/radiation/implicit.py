@@ -6,8 +6,10 @@ K_ij = V_i V_j (D_i + D_j) Fbar_ij / r_ij  (<= 0; D = c lambda / (kappa_R rho)),
     V_i (E_i - E_i^n) = dt sum_j K_ij (E_i - E_j) + dt m_i c kappa_P (a T_i^4 - E_i),
     u_i - u_i^n       = dt c kappa_P (E_i - a T_i^4),
 
-all at the new time.  The diffusion term is the SPH second-derivative operator of Brookshaw
-(1985, Proc. ASA 6, 207) and Cleary & Monaghan (1999, JCP 148, 227) with the sum of the two
+all at the new time (with moving gas, V_i E_i on the left becomes V_i exp(lambda_i theta_i)
+E_i, the work of the radiation pressure lambda E: :meth:`ImplicitFLD.step`).  The diffusion
+term is the SPH second-derivative operator of Brookshaw (1985, Proc. ASA 6, 207) and Cleary &
+Monaghan (1999, JCP 148, 227) with the sum of the two
 coefficients, as Whitehouse & Bate (2004, sec. 3) and Whitehouse, Bate & Monaghan (2005) use,
 on the kernel gradient averaged over h_i and h_j, so K_ij = K_ji and the operator conserves
 sum m (u + xi) exactly.  The quartic a T^4(u) is linearised about the current iterate
@@ -111,6 +113,7 @@ class RadiationStepReport:
     krylov_iterations: list = field(default_factory=list)
     residual: float = 0.0           # the last Krylov solve's final residual norm
     change: float = 0.0             # the last Picard iteration's relative change
+    work: float = 0.0               # energy the work of the radiation pressure took from E
 
 
 class ImplicitFLD:
@@ -130,19 +133,32 @@ class ImplicitFLD:
         self.kid, self.radkern, self.cnorm = kernel_info.kid, kernel_info.radkern, kernel_info.cnorm
         self.solver, self.tol, self.max_iterations = solver, float(tol), int(max_iterations)
 
-    def diffusion_coefficient(self, offsets, nbrs, xyz, h, m, rho, omega, E, T, period):
-        """D = c lambda(R) / (kappa_R rho) with R = |grad E| / (kappa_R rho E)."""
+    def limiter(self, offsets, nbrs, xyz, h, m, rho, omega, E, T, period):
+        """``(lambda, kappa_R rho)``: the flux limiter lambda(R), R = |grad E| / (kappa_R rho E),
+        and the Rosseland absorption coefficient."""
         grad = np.empty(xyz.shape[1])
         _gradient_norm(self.kid, self.radkern, self.cnorm, offsets, nbrs, xyz, h, m, rho,
                        omega, E, period, grad)
         kr_rho = self.opacity.rosseland(rho, T) * rho
-        lam = flux_limiter(grad / (kr_rho * E))
+        return flux_limiter(grad / (kr_rho * E)), kr_rho
+
+    def diffusion_coefficient(self, offsets, nbrs, xyz, h, m, rho, omega, E, T, period):
+        """D = c lambda(R) / (kappa_R rho) with R = |grad E| / (kappa_R rho E)."""
+        lam, kr_rho = self.limiter(offsets, nbrs, xyz, h, m, rho, omega, E, T, period)
         return self.c * lam / kr_rho
 
-    def step(self, dt, offsets, nbrs, xyz, h, m, rho, omega, u, xi, period, fixed=None):
+    def step(self, dt, offsets, nbrs, xyz, h, m, rho, omega, u, xi, period, fixed=None,
+             theta=None):
         """Advance u and xi = E/rho by dt at fixed positions and density; returns
         ``(u, xi, report)``.  Raises :class:`RadiationSolveError` if PETSc or the Picard
         iteration does not converge (the caller keeps its last good state).
+
+        ``theta`` (per particle; None = static gas) is the integral of div v over the interval,
+        for the work of the radiation pressure p = lambda E (:mod:`.pressure`): the row of
+        particle i becomes V_i (exp(lambda_i theta_i) E_i - E_i^n) = ..., the exact propagator
+        of dE/dt = -lambda E div v over the interval (E ~ rho^(4/3) where lambda = 1/3) on the
+        diagonal, which stays positive under any compression.  ``report.work`` is the energy
+        that term took from the radiation, sum_i V_i (exp(lambda_i theta_i) - 1) E_i.
 
         ``fixed`` (boolean, per particle; None = none) marks boundary particles whose E stays
         at its value in ``xi``: their rows become identity rows with zero correction, and
@@ -167,11 +183,14 @@ class ImplicitFLD:
         for it in range(1, self.max_iterations + 1):
             T_k = u_k / cv
             kp = self.opacity.planck(rho, T_k)
-            D = self.diffusion_coefficient(offsets, nbrs, xyz, h, m, rho, omega, E_k, T_k,
-                                           period)
+            lam, kr_rho = self.limiter(offsets, nbrs, xyz, h, m, rho, omega, E_k, T_k, period)
+            D = c * lam / kr_rho
             aT4 = a * T_k ** 4
             g = dt * c * kp * 4.0 * aT4 / (T_k * cv)        # d(exchange)/du * dt
             diag = vol + dt * m * c * kp / (1.0 + g)
+            if theta is not None:                # the work of p = lambda E (docstring)
+                work = vol * np.expm1(lam * theta)
+                diag = diag + work
             rhs = vol * E_n + (dt * m * c * kp * aT4 + m * g * (u_n - u_k)) / (1.0 + g)
             _assemble(self.kid, self.radkern, self.cnorm, offsets, nbrs, xyz, h, m, rho, D,
                       period, float(dt), diag, values)
@@ -200,4 +219,7 @@ class ImplicitFLD:
         if np.any(E_k <= 0.0) or not np.all(np.isfinite(E_k)):
             raise RadiationSolveError("radiation: the implicit solve gave a non-positive or "
                                       "non-finite radiation energy")
+        if theta is not None:
+            took = work * E_k
+            report.work = float(np.sum(took if fixed is None else took[~fixed]))
         return u_k, E_k / rho, report

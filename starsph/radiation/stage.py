@@ -16,10 +16,12 @@ Picard iteration cannot converge is retried once with the fallback Krylov method
 (``radiation.solver.fallback_ksp_type``); if that fails too the run stops with a
 :class:`SimulationError` naming PETSc's reason, and the driver keeps the last good snapshot.
 
-Not implemented yet: the radiation force -lambda grad E / rho (``radiation.radiation_force``
-is refused) and the work term grad v : P of the radiation energy equation, so xi = E/rho is
-carried unchanged by the flow between updates (E ~ rho under compression, not rho^(4/3)):
-right for static gas, an approximation for slow flows.
+The radiation pressure p_r = lambda E (:mod:`.pressure`) couples the radiation to the motion
+of the gas.  :class:`RadiationWork`, a derivative stage after the forces, adds its force to
+the accelerations of the evaluated particles (``radiation.radiation_force``) and integrates
+each one's div v over its steps (theta, the density pass's div v times the step); the update
+puts the work -p_r div v of that theta into the solve (:meth:`.implicit.ImplicitFLD.step`),
+so that compressed optically thick gas has E ~ rho^(4/3), and starts theta again from zero.
 
 The update also limits the next step for accuracy (backward Euler is stable at any step):
 dt <= dt_exchange min_a u_a / |c kappa_P (E_a - a T_a^4)|, the gas energy changing by at most
@@ -37,9 +39,11 @@ import numpy as np
 from ..eos import eos_pass
 from ..integrate.energy import book
 from ..integrate.errors import SimulationError
+from ..integrate.stages import Stage, follow
 from ..tree.neighbours import neighbour_lists
 from .implicit import RadiationStepReport, _gradient_norm
 from .limiter import flux_limiter
+from .pressure import radiation_force_pass
 from .solver import RadiationSolveError
 
 log = logging.getLogger("starsph")
@@ -68,6 +72,40 @@ def derived_fields(p, setup, sim, lists=None) -> None:
     getattr(p, "lambda")[:] = flux_limiter(grad / (kr * p.rho * E))
 
 
+class RadiationWork(Stage):
+    """After the forces: theta += (div v) dt of each evaluated particle (the density pass's
+    div v, over the step it closes), and with ``force`` the acceleration of the radiation
+    pressure lambda E (:func:`.pressure.radiation_force_pass`; lambda of the current E and
+    T, on CSR lists of the current tree).  The two use the same pairs, so the force's power
+    is minus the rate of the work term at each evaluation (:mod:`.pressure`)."""
+
+    name, phase = "radiation", "force"
+
+    def __init__(self, sim, force: bool):
+        self.force = force
+        self.theta = np.zeros(sim.state.particles.n)
+
+    def reorder(self, perm, n):
+        self.theta = follow(self.theta, perm, n)
+
+    def remove(self, keep, n):
+        self.theta = follow(self.theta, keep, n)
+
+    def __call__(self, sim, ev):
+        p, act = sim.state.particles, sim.active_mask()
+        self.theta[act] += p.divv[act] * ev.step_lengths(p)[act]
+        if not self.force:
+            return
+        k = sim.phys.kinfo
+        lists = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, k.radkern)
+        u, xi = sim.radiation.solve_state(sim)
+        E = p.rho * xi
+        lam, _ = sim.radiation.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E,
+                                          sim.radiation.setup.gas.temperature(u), sim.period)
+        radiation_force_pass(k.kid, k.radkern, k.cnorm, *lists, p.xyz, p.h, p.m, p.rho,
+                             p.omega, lam * E, sim.period, act, p.axyz)
+
+
 class RadiationUpdate:
     """The operator-split implicit radiation update ``(sim, dt)`` (module docstring).
 
@@ -83,9 +121,9 @@ class RadiationUpdate:
                          else setup.implicit_fld(kinfo, setup.fallback_solver))
         self.report = RadiationStepReport()
         self.dt_limit = math.inf
-        log.info("radiation: implicit diffusion and gas-radiation exchange after each step; "
-                 "the radiation force and the work grad v : P on the radiation are not "
-                 "implemented (the radiation moves with the gas as xi = E/rho)")
+        log.info("radiation: implicit diffusion, gas-radiation exchange and the work of the "
+                 "radiation pressure lambda E after each step; its force on the gas %s",
+                 "on" if setup.radiation_force else "off (radiation.radiation_force)")
         b = setup.boundary
         if b.type == "medium" and N_CLOUD_KEY not in sim.state.header:
             raise SimulationError("radiation.boundary.type medium: these initial conditions do "
@@ -156,28 +194,39 @@ class RadiationUpdate:
             xi[fixed] = self.setup.boundary_energy_density / p.rho[fixed]
         return xi
 
+    def solve_state(self, sim):
+        """``(u, xi)`` as the solve sees them: xi with the boundary particles at a
+        T_ambient^4 (:meth:`boundary`), u with a held medium at the ambient temperature
+        (:meth:`held_gas`); the particles' own arrays where neither applies."""
+        p = sim.state.particles
+        xi, u = p.xi, p.u
+        fixed = self.boundary(sim)
+        if fixed is not None:
+            xi = xi.copy()
+            xi[fixed] = self.setup.boundary_energy_density / p.rho[fixed]
+        held = self.held_gas(sim)
+        if held is not None:
+            # the held medium enters the solve at the ambient temperature, in equilibrium with
+            # its held E: no exchange there, so its fictitious warm gas neither sets the
+            # Picard iteration's convergence nor the opacity of the boundary particles
+            u = u.copy()
+            u[held] = self.setup.gas.u(self.setup.boundary.temperature)
+        return u, xi
+
     def __call__(self, sim, dt: float) -> None:
         p, phys = sim.state.particles, sim.phys
         if sim.tree is None:                    # particles were removed (accretion)
             sim.order()
         offsets, nbrs = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, phys.kinfo.radkern)
-        xi = p.xi
         fixed = self.boundary(sim)
         if fixed is not None:
             before = float(np.sum(p.m * (p.u + p.xi)))
-            xi = xi.copy()
-            xi[fixed] = self.setup.boundary_energy_density / p.rho[fixed]
         held = self.held_gas(sim)
-        u_in = p.u
-        if held is not None:
-            # the held medium enters the solve at the ambient temperature, in equilibrium with
-            # its held E: no exchange there, so its fictitious warm gas neither sets the
-            # Picard iteration's convergence nor the opacity of the boundary particles
-            u_in = p.u.copy()
-            u_in[held] = self.setup.gas.u(self.setup.boundary.temperature)
+        u_in, xi = self.solve_state(sim)
+        work = sim.stages["radiation"]
         args = (float(dt), offsets, nbrs, p.xyz, p.h, p.m, p.rho, p.omega, u_in, xi, sim.period)
         try:
-            u, xi, report = self.fld.step(*args, fixed=fixed)
+            u, xi, report = self.fld.step(*args, fixed=fixed, theta=work.theta)
         except RadiationSolveError as exc:
             where = f"at t = {sim.state.time:.6g} (step {sim.state.step}, dt = {dt:.4g})"
             if self.fallback is None:
@@ -185,7 +234,7 @@ class RadiationUpdate:
             log.warning("radiation solve failed %s: %s; retrying with %s", where, exc,
                         self.fallback.solver.ksp_type)
             try:
-                u, xi, report = self.fallback.step(*args, fixed=fixed)
+                u, xi, report = self.fallback.step(*args, fixed=fixed, theta=work.theta)
             except RadiationSolveError as exc2:
                 raise SimulationError(
                     f"radiation solve failed {where}: {exc}; the retry with "
@@ -195,11 +244,14 @@ class RadiationUpdate:
             u[held] = p.u[held]
         p.u[:] = u
         p.xi[:] = xi
+        work.theta[:] = 0.0
         if fixed is not None:
-            # the update conserves sum m (u + xi) but for the rows held at a T_amb^4: book
-            # its whole change as what the boundary gave or took, so that the energy budget
-            # (and the run's drift check) still closes; boundary-free runs book nothing
-            book(sim.state.header, "e_boundary", before - float(np.sum(p.m * (p.u + p.xi))))
+            # the update conserves sum m (u + xi) but for the rows held at a T_amb^4 and the
+            # work of the radiation pressure (report.work, which the force gave the kinetic
+            # energy): book the rest of its change as what the boundary gave or took, so that
+            # the energy budget (and the run's drift check) still closes
+            book(sim.state.header, "e_boundary",
+                 before - float(np.sum(p.m * (p.u + p.xi))) - report.work)
         self.report = report
         cs_before = p.cs.copy()
         eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
