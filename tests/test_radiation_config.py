@@ -125,6 +125,8 @@ BAD = [
     ({"boundary": {"type": "radius"}}, "radiation.boundary.radius is required", "0.05 pc"),
     ({"boundary": {"radius": "1 pc"}}, "radiation.boundary.radius is only used", "remove it"),
     ({"mode": "explicit"}, "radiation.mode explicit is not implemented", "use implicit"),
+    ({"radiation_force": "sometimes"}, "radiation.radiation_force: ", "must be true"),
+    ({"radiation_force": 1}, "radiation.radiation_force: ", "or false"),
     ({"opacity": {"type": "table", "file": "no/such/table.ecsv"}},
      "radiation.opacity.file: no such file 'no/such/table.ecsv'", "ECSV"),
 ]

@@ -159,7 +159,7 @@ def test_uniform_gas_follows_the_exact_propagator(theta):
 
 # -- a radiation-pressure sound wave through the driver's stepper -------------------------------
 
-NSIDE, AMP = 12, 1e-2
+NSIDE, AMP, KAPPA = 12, 1e-2, "40 cm2/g"
 
 
 def wave_simulation():
@@ -167,7 +167,9 @@ def wave_simulation():
     dominated gas (E / rho u = 4e5 at T = 1e4 K) in a standing wave v_x = AMP c_r sin(kx)."""
     cfg = default_config("rad_diffusion")
     cfg.problem.resolution = NSIDE
-    cfg.radiation.opacity = type(cfg.radiation.opacity)(type="constant", kappa="40 cm2/g")
+    cfg.radiation.opacity = type(cfg.radiation.opacity)(type="constant", kappa=KAPPA)
+    cfg.radiation.dt_exchange = None      # the test sets the step (the gas holds 7e-7 of it)
+    cfg.numerics.tol_h = 1e-10            # rho to far below the wave's 1 % (default 1e-4)
     phys = Physics.from_config(cfg)
     from starsph.problems import rad_diffusion
     q = rad_diffusion.parameters(cfg)
@@ -195,9 +197,15 @@ def energies(p):
 
 @pytest.fixture(scope="module")
 def waves():
-    """One period of the wave at 40 and 80 steps per period of the SPH dispersion relation."""
+    return run_waves((40, 80))
+
+
+def run_waves(step_counts):
+    """One period of the wave at each number of steps per period of the SPH dispersion
+    relation: the velocity mode, the energy error relative to the initial kinetic energy and
+    the slope d ln E / d ln rho at the quarter period."""
     out = {}
-    for steps in (40, 80):
+    for steps in step_counts:
         sim, k, c_r, side = wave_simulation()
         p = sim.state.particles
         lat = LatticeSPH.build(sim.phys.kernel, "cubic", sim.phys.hfact)
@@ -234,32 +242,35 @@ def zero_crossings(t, y):
 
 def test_wave_frequency_is_that_of_a_gamma_four_thirds_gas(waves):
     """The standing wave's velocity mode crosses zero at pi/2 and 3 pi/2 of the SPH
-    dispersion relation's omega for gamma = 4/3 (the radiation as a gamma = 4/3 gas:
-    force -grad(E/3)/rho with E ~ rho^(4/3) from the work term), to 0.2 %: measured 0.06 %
-    at 80 steps per period; without the work term (E ~ rho) the wave would be slower by
-    sqrt(3/4) = 0.87."""
-    w = waves[80]
-    zeros = zero_crossings(w["t"], w["mode"])
-    assert zeros.size == 2
-    measured = np.array([0.5 * math.pi, 1.5 * math.pi]) / zeros
-    assert np.all(np.abs(measured / w["omega"] - 1.0) < 2e-3)
+    dispersion relation's omega for gamma = 4/3 (the radiation as a gamma = 4/3 gas: force
+    -grad(E/3)/rho with E ~ rho^(4/3) from the work term), converging at second order in the
+    step: measured 1.7e-3 off at 40 steps per period and 4.2e-4 at 80.  Without the work term
+    (E ~ rho) the wave would be slower by sqrt(3/4) = 0.87."""
+    off = {}
+    for steps, w in waves.items():
+        zeros = zero_crossings(w["t"], w["mode"])
+        assert zeros.size == 2
+        measured = np.array([0.5 * math.pi, 1.5 * math.pi]) / zeros
+        off[steps] = np.max(np.abs(measured / w["omega"] - 1.0))
+    assert off[80] < 1e-3
+    assert off[80] < 0.35 * off[40]
 
 
 def test_optically_thick_compression_follows_the_four_thirds_adiabat(waves):
-    """At the quarter period (1 % compression) every particle's ln(E/E0) against
-    ln(rho/rho0) has the slope 4/3 of optically thick radiation (E ~ rho^(4/3)), to 1e-3
-    (measured 4/3 - 2e-4 at 80 steps); E ~ rho (slope 1) without the work term."""
-    w = waves[80]
-    assert w["compression"] > 5e-3
-    assert abs(w["slope"] - 4.0 / 3.0) < 1e-3
+    """At the quarter period (0.9 % compression) every particle's ln(E/E0) against
+    ln(rho/rho0) has the slope 4/3 of optically thick radiation (E ~ rho^(4/3)), to 1.5e-3:
+    measured 4/3 + 6e-4 at 40 steps per period and 4/3 - 8.7e-4 at 80 (diffusion, D k^2 /
+    omega = 1.1e-3, lowers it); E ~ rho (slope 1) without the work term."""
+    for w in waves.values():
+        assert w["compression"] > 5e-3
+        assert abs(w["slope"] - 4.0 / 3.0) < 1.5e-3
 
 
 def test_total_energy_converges_with_the_step(waves):
-    """kinetic + gas + radiation energy over one period, relative to the wave's kinetic
-    energy: its largest drift falls with the step (first order: the force is leapfrog, the
-    work term a one-sided rule over each step), measured 1.0e-2 at 40 and 5.2e-3 at 80 steps
-    per period."""
-    w = waves
-    e40, e80 = np.max(np.abs(w[40]["err"])), np.max(np.abs(w[80]["err"]))
-    assert e80 < 0.6 * e40
-    assert e80 < 1e-2
+    """Kinetic + gas + radiation energy over one period, relative to the wave's initial
+    kinetic energy (1e-5 of the total): its largest drift falls by a factor 5 from 40 to 80
+    steps per period (measured 1.2e-2 and 2.3e-3; the force is in the leapfrog, the work term
+    a trapezoidal theta in the implicit step)."""
+    e40, e80 = (np.max(np.abs(waves[s]["err"])) for s in (40, 80))
+    assert e80 < 0.3 * e40
+    assert e80 < 5e-3

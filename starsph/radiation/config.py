@@ -247,6 +247,14 @@ class RadiationConfig(_Model):
         "step is at most this fraction of u / |du/dt|, with du/dt = c kappa_P (E - a T^4) the "
         "exchange rate at the step's start; null = no limit"))
 
+    @field_validator("radiation_force", mode="before")
+    @classmethod
+    def _force(cls, value):
+        if not isinstance(value, bool):
+            raise ValueError(f"must be true (the force of the radiation pressure on the gas) or "
+                             f"false (its work on the radiation only), got {value!r}")
+        return value
+
     @model_validator(mode="before")
     @classmethod
     def _opacity_type(cls, data):

@@ -73,37 +73,58 @@ def derived_fields(p, setup, sim, lists=None) -> None:
 
 
 class RadiationWork(Stage):
-    """After the forces: theta += (div v) dt of each evaluated particle (the density pass's
-    div v, over the step it closes), and with ``force`` the acceleration of the radiation
-    pressure lambda E (:func:`.pressure.radiation_force_pass`; lambda of the current E and
-    T, on CSR lists of the current tree).  The two use the same pairs, so the force's power
-    is minus the rate of the work term at each evaluation (:mod:`.pressure`)."""
+    """After the forces: theta += dt (div v_start + div v_end)/2 for each evaluated particle
+    over the step it closes (the trapezoidal rule on the density pass's div v at this and at
+    the particle's previous evaluation, second order like the leapfrog's kicks), and with
+    ``force`` the acceleration of the radiation pressure lambda E
+    (:func:`.pressure.radiation_force_pass`; lambda of the current E and T, on CSR lists of
+    the current tree).  The two use the same pairs, so the force's power is minus the rate of
+    the work term at each evaluation (:mod:`.pressure`).  div v is a restart field, so the
+    previous one is the snapshot's after a restart."""
 
     name, phase = "radiation", "force"
 
     def __init__(self, sim, force: bool):
+        p = sim.state.particles
         self.force = force
-        self.theta = np.zeros(sim.state.particles.n)
+        self.theta = np.zeros(p.n)
+        self.divv_last = p.divv.copy()
 
     def reorder(self, perm, n):
         self.theta = follow(self.theta, perm, n)
+        self.divv_last = follow(self.divv_last, perm, n)
 
     def remove(self, keep, n):
         self.theta = follow(self.theta, keep, n)
+        self.divv_last = follow(self.divv_last, keep, n)
 
     def __call__(self, sim, ev):
         p, act = sim.state.particles, sim.active_mask()
-        self.theta[act] += p.divv[act] * ev.step_lengths(p)[act]
+        self.theta[act] += 0.5 * (self.divv_last[act] + p.divv[act]) * ev.step_lengths(p)[act]
+        self.divv_last[act] = p.divv[act]
         if not self.force:
             return
-        k = sim.phys.kinfo
+        k, rad = sim.phys.kinfo, sim.radiation
         lists = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, k.radkern)
-        u, xi = sim.radiation.solve_state(sim)
+        u, xi = rad.solve_state(sim)
         E = p.rho * xi
-        lam, _ = sim.radiation.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E,
-                                          sim.radiation.setup.gas.temperature(u), sim.period)
+        lam, _ = rad.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E,
+                                 rad.setup.gas.temperature(u), sim.period)
         radiation_force_pass(k.kid, k.radkern, k.cnorm, *lists, p.xyz, p.h, p.m, p.rho,
-                             p.omega, lam * E, sim.period, act, p.axyz)
+                             p.omega, lam * self.predicted(sim, E, lam), sim.period, act,
+                             p.axyz)
+
+    def predicted(self, sim, E, lam):
+        """E with the work of the steps since the last update, E exp(-lambda theta) (as the
+        update will apply it; boundary rows are held): the pressure of the time evaluated,
+        where E = rho xi would lag it by the steps since the update (a lag that, in a
+        compression wave, pumps energy into the wave: 8 % per period at 40 steps per period
+        in tests/test_radiation_work.py)."""
+        theta = self.theta
+        fixed = sim.radiation.boundary(sim)
+        if fixed is not None:
+            theta = np.where(fixed, 0.0, theta)
+        return E * np.exp(-lam * theta)
 
 
 class RadiationUpdate:
