@@ -164,7 +164,7 @@ NSIDE, AMP, KAPPA = 12, 1e-2, "40 cm2/g"
 
 def wave_simulation():
     """A periodic 12^3 cubic lattice of optically thick (kappa rho L = 1e5), radiation-
-    dominated gas (E / rho u = 4e5 at T = 1e4 K) in a standing wave v_x = AMP c_r sin(kx)."""
+    dominated gas (E / rho u = 1.4e6 at T = 1e4 K) in a standing wave v_x = AMP c_r sin(kx)."""
     cfg = default_config("rad_diffusion")
     cfg.problem.resolution = NSIDE
     cfg.radiation.opacity = type(cfg.radiation.opacity)(type="constant", kappa=KAPPA)

@@ -278,8 +278,11 @@ class RadiationConfig(_Model):
         default = _defaults()
         if default is _BUILDING:
             return self
+        # radiation_force: false is what every file `starsph new` wrote before the force
+        # existed (its default then), in disabled sections too: not a forgotten option
+        legacy = ("radiation.radiation_force",) if not self.radiation_force else ()
         changed = [k for k in _changed_keys(self.model_dump(mode="json"), default, "radiation")
-                   if k != "radiation.enabled"]
+                   if k != "radiation.enabled" and k not in legacy]
         if changed:
             raise ValueError(f"{changed[0]} differs from its default but radiation.enabled is "
                              "false: set radiation.enabled: true or remove the radiation options")
