@@ -144,8 +144,6 @@ def test_options_while_disabled_are_refused(load):
                                           "but radiation.enabled is false"):
         load({"solver": {"pc_type": "gamg"}})
     assert not load({"solver": {"pc_type": "jacobi"}}).radiation.enabled   # the default: fine
-    # radiation_force: false was the default in every file written before the force existed
-    assert not load({"radiation_force": False}).radiation.enabled
 
 
 def test_the_run_checks_name_the_other_sections(load):

@@ -164,11 +164,12 @@ NSIDE, AMP, KAPPA = 12, 1e-2, "40 cm2/g"
 
 def wave_simulation():
     """A periodic 12^3 cubic lattice of optically thick (kappa rho L = 1e5), radiation-
-    dominated gas (E / rho u = 1.4e6 at T = 1e4 K) in a standing wave v_x = AMP c_r sin(kx)."""
+    dominated gas (E / rho u = 3.6e5 at T = 1e4 K) in a standing wave v_x = AMP c_r sin(kx)."""
     cfg = default_config("rad_diffusion")
     cfg.problem.resolution = NSIDE
     cfg.radiation.opacity = type(cfg.radiation.opacity)(type="constant", kappa=KAPPA)
-    cfg.radiation.dt_exchange = None      # the test sets the step (the gas holds 7e-7 of it)
+    cfg.radiation.radiation_force = True  # the problem's static default is false
+    cfg.radiation.dt_exchange = None      # the test sets the step (the gas holds 2.7e-6 of it)
     cfg.numerics.tol_h = 1e-10            # rho to far below the wave's 1 % (default 1e-4)
     phys = Physics.from_config(cfg)
     from starsph.problems import rad_diffusion

@@ -235,11 +235,11 @@ class RadiationConfig(_Model):
         "Picard iteration of the implicit step"))
     boundary: BoundaryConfig = Field(default_factory=BoundaryConfig, description=(
         "Boundary particles held at an ambient radiation temperature"))
-    radiation_force: bool = Field(True, description=(
-        "Add the force of the radiation pressure lambda E to the gas (-grad(E/3)/rho in "
-        "optically thick gas, vanishing with the opacity in thin gas); its work on the "
-        "radiation is always in the update, and with false the kinetic energy does not get "
-        "what the radiation loses by it"))
+    radiation_force: bool = Field(False, description=(
+        "The radiation pressure lambda E: its force on the gas (-grad(E/3)/rho in optically "
+        "thick gas, vanishing with the opacity in thin gas) and its work on the radiation "
+        "(E ~ rho^(4/3) under compression), a conjugate pair; false: xi = E/rho moves with "
+        "the gas unchanged (E ~ rho), right for static gas"))
     initial: InitialConfig = Field(default_factory=InitialConfig, description=(
         "Initial radiation field"))
     dt_exchange: Optional[float] = Field(0.01, gt=0, le=1, description=(
@@ -278,11 +278,8 @@ class RadiationConfig(_Model):
         default = _defaults()
         if default is _BUILDING:
             return self
-        # radiation_force: false is what every file `starsph new` wrote before the force
-        # existed (its default then), in disabled sections too: not a forgotten option
-        legacy = ("radiation.radiation_force",) if not self.radiation_force else ()
         changed = [k for k in _changed_keys(self.model_dump(mode="json"), default, "radiation")
-                   if k != "radiation.enabled" and k not in legacy]
+                   if k != "radiation.enabled"]
         if changed:
             raise ValueError(f"{changed[0]} differs from its default but radiation.enabled is "
                              "false: set radiation.enabled: true or remove the radiation options")

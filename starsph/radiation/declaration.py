@@ -7,8 +7,9 @@ xi = E/rho and those derived from (rho, u, xi), the code-unit :class:`.config.Ra
 Radiation has no explicitly evolved pair and no per-particle constraint: xi changes only in the
 implicit update after each step or block (Whitehouse & Bate 2004, MNRAS 350, 1078), which also
 caps the next step or block (``dt_limit``, :meth:`.stage.RadiationUpdate.limit_step`).  Its one
-derivative stage, after the forces (:class:`.stage.RadiationWork`), adds the force of the
-radiation pressure and integrates the div v whose work the update applies.
+derivative stage, after the forces (:class:`.stage.RadiationWork`, with
+``radiation.radiation_force``), adds the force of the radiation pressure and integrates the
+div v whose work the update applies.
 """
 from __future__ import annotations
 
@@ -46,8 +47,10 @@ def _check_run(run):
 
 
 def _stages(sim):
+    if not sim.phys.radiation.radiation_force:
+        return []
     from .stage import RadiationWork
-    return [("forces", RadiationWork(sim, sim.phys.radiation.radiation_force))]
+    return [("forces", RadiationWork(sim))]
 
 
 def _attach(sim):

@@ -158,7 +158,9 @@ class ImplicitFLD:
         particle i becomes V_i (exp(lambda_i theta_i) E_i - E_i^n) = ..., the exact propagator
         of dE/dt = -lambda E div v over the interval (E ~ rho^(4/3) where lambda = 1/3) on the
         diagonal, which stays positive under any compression.  ``report.work`` is the energy
-        that term took from the radiation, sum_i V_i (exp(lambda_i theta_i) - 1) E_i.
+        that term took from the radiation, sum_i V_i (exp(lambda_i theta_i) - 1) E_i, the
+        fixed rows included: there the boundary, which holds E, supplies what the force of their
+        pressure gave the gas.
 
         ``fixed`` (boolean, per particle; None = none) marks boundary particles whose E stays
         at its value in ``xi``: their rows become identity rows with zero correction, and
@@ -220,6 +222,5 @@ class ImplicitFLD:
             raise RadiationSolveError("radiation: the implicit solve gave a non-positive or "
                                       "non-finite radiation energy")
         if theta is not None:
-            took = work * E_k
-            report.work = float(np.sum(took if fixed is None else took[~fixed]))
+            report.work = float(np.sum(work * E_k))
         return u_k, E_k / rho, report

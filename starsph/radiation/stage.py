@@ -16,12 +16,13 @@ Picard iteration cannot converge is retried once with the fallback Krylov method
 (``radiation.solver.fallback_ksp_type``); if that fails too the run stops with a
 :class:`SimulationError` naming PETSc's reason, and the driver keeps the last good snapshot.
 
-The radiation pressure p_r = lambda E (:mod:`.pressure`) couples the radiation to the motion
-of the gas.  :class:`RadiationWork`, a derivative stage after the forces, adds its force to
-the accelerations of the evaluated particles (``radiation.radiation_force``) and integrates
-each one's div v over its steps (theta, the density pass's div v times the step); the update
-puts the work -p_r div v of that theta into the solve (:meth:`.implicit.ImplicitFLD.step`),
-so that compressed optically thick gas has E ~ rho^(4/3), and starts theta again from zero.
+With ``radiation.radiation_force`` the radiation pressure p_r = lambda E (:mod:`.pressure`)
+couples the radiation to the motion of the gas.  :class:`RadiationWork`, a derivative stage
+after the forces, adds its force to the accelerations of the evaluated particles and integrates
+each one's div v over its steps (theta, by the trapezoidal rule on the density pass's div v);
+the update puts the work -p_r div v of that theta into the solve
+(:meth:`.implicit.ImplicitFLD.step`), so that compressed optically thick gas has
+E ~ rho^(4/3), and starts theta again from zero.
 
 The update also limits the next step for accuracy (backward Euler is stable at any step):
 dt <= dt_exchange min_a u_a / |c kappa_P (E_a - a T_a^4)|, the gas energy changing by at most
@@ -73,10 +74,10 @@ def derived_fields(p, setup, sim, lists=None) -> None:
 
 
 class RadiationWork(Stage):
-    """After the forces: theta += dt (div v_start + div v_end)/2 for each evaluated particle
-    over the step it closes (the trapezoidal rule on the density pass's div v at this and at
-    the particle's previous evaluation, second order like the leapfrog's kicks), and with
-    ``force`` the acceleration of the radiation pressure lambda E
+    """After the forces (with ``radiation.radiation_force``): theta += dt (div v_start +
+    div v_end)/2 for each evaluated particle over the step it closes (the trapezoidal rule on
+    the density pass's div v at this and at the particle's previous evaluation, second order
+    like the leapfrog's kicks), and the acceleration of the radiation pressure lambda E
     (:func:`.pressure.radiation_force_pass`; lambda of the current E and T, on CSR lists of
     the current tree).  The two use the same pairs, so the force's power is minus the rate of
     the work term at each evaluation (:mod:`.pressure`).  div v is a restart field, so the
@@ -84,9 +85,8 @@ class RadiationWork(Stage):
 
     name, phase = "radiation", "force"
 
-    def __init__(self, sim, force: bool):
+    def __init__(self, sim):
         p = sim.state.particles
-        self.force = force
         self.theta = np.zeros(p.n)
         self.divv_last = p.divv.copy()
 
@@ -102,8 +102,6 @@ class RadiationWork(Stage):
         p, act = sim.state.particles, sim.active_mask()
         self.theta[act] += 0.5 * (self.divv_last[act] + p.divv[act]) * ev.step_lengths(p)[act]
         self.divv_last[act] = p.divv[act]
-        if not self.force:
-            return
         k, rad = sim.phys.kinfo, sim.radiation
         lists = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, k.radkern)
         u, xi = rad.solve_state(sim)
@@ -116,11 +114,20 @@ class RadiationWork(Stage):
 
     def predicted(self, sim, E, lam):
         """E with the work of the steps since the last update, E exp(-lambda theta) (as the
-        update will apply it; boundary rows are held): the pressure of the time evaluated,
+        update will apply it; boundary rows are held; under individual steps the particles
+        not evaluated now carry their theta on to now): the pressure of the time evaluated,
         where E = rho xi would lag it by the steps since the update (a lag that, in a
         compression wave, pumps energy into the wave: 8 % per period at 40 steps per period
         in tests/test_radiation_work.py)."""
         theta = self.theta
+        if sim.active is not None:
+            # individual steps: a particle not evaluated now was last evaluated at the start
+            # of its running step; its theta is carried on from there at that div v
+            p, idle = sim.state.particles, ~sim.active
+            now = p.tick1[sim.active].min()
+            theta = theta.copy()
+            theta[idle] += self.divv_last[idle] * ((now - p.tick0[idle]).astype(np.float64)
+                                                   * sim.block.tick_dt)
         fixed = sim.radiation.boundary(sim)
         if fixed is not None:
             theta = np.where(fixed, 0.0, theta)
@@ -142,9 +149,10 @@ class RadiationUpdate:
                          else setup.implicit_fld(kinfo, setup.fallback_solver))
         self.report = RadiationStepReport()
         self.dt_limit = math.inf
-        log.info("radiation: implicit diffusion, gas-radiation exchange and the work of the "
-                 "radiation pressure lambda E after each step; its force on the gas %s",
-                 "on" if setup.radiation_force else "off (radiation.radiation_force)")
+        log.info("radiation: implicit diffusion and gas-radiation exchange after each step; "
+                 "the radiation pressure lambda E (its force and its work) %s",
+                 "on" if setup.radiation_force else "off (radiation.radiation_force: the "
+                 "radiation moves with the gas as xi = E/rho)")
         b = setup.boundary
         if b.type == "medium" and N_CLOUD_KEY not in sim.state.header:
             raise SimulationError("radiation.boundary.type medium: these initial conditions do "
@@ -244,10 +252,11 @@ class RadiationUpdate:
             before = float(np.sum(p.m * (p.u + p.xi)))
         held = self.held_gas(sim)
         u_in, xi = self.solve_state(sim)
-        work = sim.stages["radiation"]
+        work = sim.stages["radiation"] if "radiation" in sim.stages else None
+        theta = None if work is None else work.theta
         args = (float(dt), offsets, nbrs, p.xyz, p.h, p.m, p.rho, p.omega, u_in, xi, sim.period)
         try:
-            u, xi, report = self.fld.step(*args, fixed=fixed, theta=work.theta)
+            u, xi, report = self.fld.step(*args, fixed=fixed, theta=theta)
         except RadiationSolveError as exc:
             where = f"at t = {sim.state.time:.6g} (step {sim.state.step}, dt = {dt:.4g})"
             if self.fallback is None:
@@ -255,7 +264,7 @@ class RadiationUpdate:
             log.warning("radiation solve failed %s: %s; retrying with %s", where, exc,
                         self.fallback.solver.ksp_type)
             try:
-                u, xi, report = self.fallback.step(*args, fixed=fixed, theta=work.theta)
+                u, xi, report = self.fallback.step(*args, fixed=fixed, theta=theta)
             except RadiationSolveError as exc2:
                 raise SimulationError(
                     f"radiation solve failed {where}: {exc}; the retry with "
@@ -265,12 +274,14 @@ class RadiationUpdate:
             u[held] = p.u[held]
         p.u[:] = u
         p.xi[:] = xi
-        work.theta[:] = 0.0
+        if work is not None:
+            work.theta[:] = 0.0
         if fixed is not None:
             # the update conserves sum m (u + xi) but for the rows held at a T_amb^4 and the
             # work of the radiation pressure (report.work, which the force gave the kinetic
-            # energy): book the rest of its change as what the boundary gave or took, so that
-            # the energy budget (and the run's drift check) still closes
+            # energy; on the held rows the boundary supplied it): book the rest of the change
+            # as what the boundary gave or took, so that the energy budget (and the run's
+            # drift check) still closes
             book(sim.state.header, "e_boundary",
                  before - float(np.sum(p.m * (p.u + p.xi))) - report.work)
         self.report = report
