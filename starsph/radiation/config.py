@@ -251,8 +251,9 @@ class RadiationConfig(_Model):
     @classmethod
     def _force(cls, value):
         if not isinstance(value, bool):
-            raise ValueError(f"must be true (the force of the radiation pressure on the gas) or "
-                             f"false (its work on the radiation only), got {value!r}")
+            raise ValueError(f"must be true (the radiation pressure lambda E: its force on the "
+                             f"gas and its work on the radiation) or false (neither), got "
+                             f"{value!r}")
         return value
 
     @model_validator(mode="before")

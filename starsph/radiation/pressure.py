@@ -3,8 +3,8 @@ as one conjugate pair of SPH sums.
 
 The radiation momentum equation (1/c^2) dF/dt + div P = -kappa_R rho F / c gives the gas the
 force kappa_R rho F / c per unit volume; with the flux-limited flux F = -(c lambda /
-(kappa_R rho)) grad E that is -lambda grad E (Whitehouse & Bate 2004, MNRAS 350, 1078, eq. 6),
-and the radiation energy loses the work grad v : P (their eq. 7).  Both are written here with
+(kappa_R rho)) grad E that is -lambda grad E, and the radiation energy loses the work
+grad v : P (Whitehouse & Bate 2004, MNRAS 350, 1078, section 2).  Both are written here with
 the isotropic pressure p_r = lambda(R) E: in optically thick gas lambda = 1/3 and this is the
 Eddington pressure E/3 of both terms; in thin gas p_r -> kappa_R rho E |grad E|^-1 E vanishes
 with the opacity, as the force kappa_R rho F / c does (docs/radiation.md, "Radiation pressure",
