@@ -236,15 +236,25 @@ class RadiationConfig(_Model):
     boundary: BoundaryConfig = Field(default_factory=BoundaryConfig, description=(
         "Boundary particles held at an ambient radiation temperature"))
     radiation_force: bool = Field(False, description=(
-        "Add the radiation force per unit mass, -lambda grad E / rho, to the gas (not "
-        "implemented yet: false, the radiation exchanges energy with static or slowly moving "
-        "gas only)"))
+        "The radiation pressure lambda E: its force on the gas (-grad(E/3)/rho in optically "
+        "thick gas, vanishing with the opacity in thin gas) and its work on the radiation "
+        "(E ~ rho^(4/3) under compression), a conjugate pair; false: xi = E/rho moves with "
+        "the gas unchanged (E ~ rho), right for static gas"))
     initial: InitialConfig = Field(default_factory=InitialConfig, description=(
         "Initial radiation field"))
     dt_exchange: Optional[float] = Field(0.01, gt=0, le=1, description=(
         "Timestep limit for accuracy (backward Euler is stable at any step): each particle's "
         "step is at most this fraction of u / |du/dt|, with du/dt = c kappa_P (E - a T^4) the "
         "exchange rate at the step's start; null = no limit"))
+
+    @field_validator("radiation_force", mode="before")
+    @classmethod
+    def _force(cls, value):
+        if not isinstance(value, bool):
+            raise ValueError(f"must be true (the radiation pressure lambda E: its force on the "
+                             f"gas and its work on the radiation) or false (neither), got "
+                             f"{value!r}")
+        return value
 
     @model_validator(mode="before")
     @classmethod
@@ -264,10 +274,6 @@ class RadiationConfig(_Model):
     def _check(self):
         if self.mode == "explicit":
             raise ValueError("radiation.mode explicit is not implemented yet: use implicit")
-        if self.radiation_force:
-            raise ValueError("radiation.radiation_force true is not implemented yet (the force "
-                             "-lambda grad E / rho on the gas): set radiation.radiation_force: "
-                             "false")
         if self.enabled:
             return self
         default = _defaults()
