@@ -11,9 +11,10 @@
 # medium as the radiation boundary (E held at a (10 K)^4, its gas held at the 300 K of its
 # pressure balance), radiation.dt_exchange 0.1 (the gas energy changes by at most ~10 % per
 # update at the exchange rate; the default 0.01 made the 2000-particle test cloud take 20 yr
-# steps) and Picard tolerance 1e-6.  Not in starsph yet, so not in these runs: the radiation
-# force and the work term grad v : P on the radiation (docs/radiation.md), and Price & Bate's
-# realistic sink treatment.  Cost: the radiation members add the implicit update once per
+# steps) and Picard tolerance 1e-6.  Not in these runs: the radiation pressure lambda E (its
+# force and its work on the radiation, `radiation.radiation_force`, off by default until its
+# energy budget closes in the cloud; docs/radiation.md), and Price & Bate's realistic sink
+# treatment.  Cost: the radiation members add the implicit update once per
 # block (docs/radiation.md gives its cost per step); the estimate of price_bate_2008.yaml holds
 # for the barotropic members.
 campaign: price_bate_2009
