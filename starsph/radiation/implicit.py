@@ -29,7 +29,7 @@ from numba import njit, prange
 from ..kernels.shapes import kernel_fdf
 from ..tree.walk import min_image
 from .limiter import flux_limiter
-from .solver import KrylovSettings, RadiationSolveError, solve_csr
+from .solver import KrylovSettings, KrylovSolver, RadiationSolveError
 
 
 @njit(cache=True, inline="always")
@@ -111,6 +111,7 @@ class RadiationStepReport:
     krylov_iterations: list = field(default_factory=list)
     residual: float = 0.0           # the last Krylov solve's final residual norm
     change: float = 0.0             # the last Picard iteration's relative change
+    changes: list = field(default_factory=list)    # the relative change of each iteration
 
 
 class ImplicitFLD:
@@ -164,6 +165,7 @@ class ImplicitFLD:
         E_k, u_k = E_n.copy(), u_n.copy()
         values, res = np.empty(nbrs.shape[0]), np.empty(m.shape[0])
         report = RadiationStepReport()
+        krylov = KrylovSolver(offsets, nbrs, self.solver)   # one pattern for every iteration
         for it in range(1, self.max_iterations + 1):
             T_k = u_k / cv
             kp = self.opacity.planck(rho, T_k)
@@ -180,7 +182,7 @@ class ImplicitFLD:
                 values[drop] = 0.0
                 values[fixed_diag] = 1.0
                 res[fixed] = 0.0
-            sol = solve_csr(offsets, nbrs, values, res, self.solver)   # the correction to E_k
+            sol = krylov.solve(values, res)                 # the correction to E_k
             report.krylov_iterations.append(sol.iterations)
             report.residual = sol.residual
             E_new = E_k + sol.x
@@ -190,13 +192,16 @@ class ImplicitFLD:
                          np.max(np.abs(u_new - u_k) / u_new))
             E_k, u_k = E_new, u_new
             report.picard_iterations, report.change = it, float(change)
+            report.changes.append(float(change))
             if change < self.tol:
                 break
         else:
+            krylov.close()
             raise RadiationSolveError(
                 f"radiation: the Picard iteration did not converge in {self.max_iterations} "
                 f"iterations (relative change {report.change:.3e} > tol {self.tol:.1e}); raise "
                 "radiation.max_iterations or shorten the timestep")
+        krylov.close()
         if np.any(E_k <= 0.0) or not np.all(np.isfinite(E_k)):
             raise RadiationSolveError("radiation: the implicit solve gave a non-positive or "
                                       "non-finite radiation energy")
