@@ -15,6 +15,7 @@ kappa0 is the cgs coefficient of the tabulated form kappa0 rho^a T^b (Bell & Lin
 from __future__ import annotations
 
 import difflib
+import re
 from dataclasses import dataclass
 from typing import Literal, Optional, Union
 
@@ -28,6 +29,7 @@ from .opacity import BellLinOpacity, PowerLawOpacity, TableOpacity
 from .solver import KSP_TYPES, PC_TYPES, KrylovSettings
 
 OPACITY = (2, -1, 0)                         # cm^2 g^-1
+_OPTION_NAME = re.compile(r"[a-z][a-z0-9_]*")
 PositiveOpacity = QuantityType(OPACITY, positive=True)
 
 
@@ -120,6 +122,13 @@ OPACITY_TYPES = ("constant", "power_law", "bell_lin", "table")
 
 
 # ----------------------------------------------------------------------------- the solve
+def _option_text(value) -> str:
+    """A PETSc option value as the options database reads it."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
 class SolverConfig(_Model):
     """PETSc KSP settings of the implicit solve (``starsph.radiation.solver``)."""
 
@@ -136,6 +145,15 @@ class SolverConfig(_Model):
     atol: float = Field(1e-50, ge=0, description=(
         "Absolute tolerance on that residual's norm (code units of volume x energy density)"))
     max_it: int = Field(500, gt=0, description="Iteration limit of one Krylov solve")
+    reuse_preconditioner: bool = Field(False, description=(
+        "Keep the preconditioner set up for an update's first Picard iteration for its later "
+        "ones (their matrices differ only by the lagged limiter, opacities and linearisation): "
+        "saves gamg's set-up; CG still converges to the solution of each iteration's matrix"))
+    petsc_options: dict[str, Union[str, float, int, bool]] = Field(
+        default_factory=dict, description=(
+            "Further PETSc options of the solve, names without the leading '-', e.g. "
+            "{pc_gamg_threshold: 0.02, mg_levels_pc_type: sor} (PETSc's manual pages list "
+            "them)"))
     fallback_ksp_type: Optional[str] = Field("gmres", description=(
         "Krylov method tried once more, same preconditioner, when the first does not converge "
         "(GMRES does not need the definiteness that grad v : P can break); null = no retry"))
@@ -156,6 +174,20 @@ class SolverConfig(_Model):
     @classmethod
     def _pc(cls, value):
         return _solver_name(value, "radiation.solver.pc_type", PC_TYPES, "PC")
+
+    @field_validator("petsc_options")
+    @classmethod
+    def _options(cls, value):
+        for name in value:
+            if not _OPTION_NAME.fullmatch(name):
+                raise ValueError(f"radiation.solver.petsc_options: {name!r} is not a PETSc "
+                                 "option name (lower case, digits and _, without the leading "
+                                 "'-'), e.g. pc_gamg_threshold")
+        return value
+
+    def petsc_option_pairs(self) -> tuple:
+        """``petsc_options`` as sorted (name, value string) pairs (KrylovSettings.options)."""
+        return tuple(sorted((k, _option_text(v)) for k, v in self.petsc_options.items()))
 
 
 class NonlinearConfig(_Model):
@@ -380,9 +412,11 @@ def build_radiation(section: RadiationConfig, units, eos) -> RadiationSetup:
     ideal gas uses; it must be adiabatic)."""
     _check_eos(eos)
     s = section.solver
-    solver = KrylovSettings(s.ksp_type, s.pc_type, s.rtol, s.atol, s.max_it)
+    extra = (s.petsc_option_pairs(), s.reuse_preconditioner)
+    solver = KrylovSettings(s.ksp_type, s.pc_type, s.rtol, s.atol, s.max_it, *extra)
     fallback = (None if s.fallback_ksp_type is None or s.fallback_ksp_type == s.ksp_type
-                else KrylovSettings(s.fallback_ksp_type, s.pc_type, s.rtol, s.atol, s.max_it))
+                else KrylovSettings(s.fallback_ksp_type, s.pc_type, s.rtol, s.atol, s.max_it,
+                                    *extra))
     a_rad, c_light = radiation_constants(units)
     b = section.boundary
     boundary = BoundarySettings(b.type, to_code(b.radius, units, LENGTH), _kelvin(b.temperature))
