@@ -11,7 +11,8 @@ matrix is built once on it, sharing its value array with PETSc, and each solve o
 iteration only refreshes the values; with ``reuse_pc`` the preconditioner set up for the
 first solve serves the later ones (their matrices differ only by the lagged limiter, opacity
 and linearisation), which saves GAMG's set-up, and CG still converges to the solution of the
-current matrix.  :func:`solve_csr` is the one-shot form.
+current matrix; a solve that fails with the kept preconditioner (it can be stale: GAMG's
+smoother bound, DIVERGED_INDEFINITE_PC) is redone once with a fresh set-up.  :func:`solve_csr` is the one-shot form.
 """
 from __future__ import annotations
 
@@ -109,6 +110,7 @@ class KrylovSolver:
             for name, _ in settings.options:
                 opts.delValue(name)
         self.solves = 0
+        self.retries = 0           # solves redone with a fresh preconditioner (reuse_pc)
 
     def solve(self, values: np.ndarray, rhs: np.ndarray, x0: np.ndarray | None = None
               ) -> SolveResult:
@@ -123,10 +125,23 @@ class KrylovSolver:
         else:
             self.x.setArray(np.ascontiguousarray(x0, np.float64))
         self.ksp.setInitialGuessNonzero(x0 is not None)
-        self.ksp.getPC().setReusePreconditioner(s.reuse_pc and self.solves > 0)
+        reused = s.reuse_pc and self.solves > 0
+        self.ksp.getPC().setReusePreconditioner(reused)
         self.ksp.solve(self.b, self.x)
         self.solves += 1
         code = self.ksp.getConvergedReason()
+        if code <= 0 and reused:
+            # a kept preconditioner can be stale for this matrix (GAMG's Chebyshev smoother
+            # keeps the old eigenvalue bound and the V-cycle can turn indefinite): set it up
+            # afresh for this matrix, from the same start, and keep that one from here on
+            self.retries += 1
+            if x0 is None:
+                self.x.set(0.0)
+            else:
+                self.x.setArray(np.ascontiguousarray(x0, np.float64))
+            self.ksp.getPC().setReusePreconditioner(False)
+            self.ksp.solve(self.b, self.x)
+            code = self.ksp.getConvergedReason()
         reason = _REASONS.get(code, str(code))
         result = SolveResult(self.x.getArray().copy(), self.ksp.getIterationNumber(),
                              self.ksp.getResidualNorm(), reason)
