@@ -232,7 +232,8 @@ def _emit(model, data, depth, lines):
             lines.append(f"{pad}{name}:")
             _emit(value, data[name], depth + 1, lines)
         else:
-            flow = isinstance(data[name], list)              # vectors on one line: [x, y, z]
+            # vectors and mappings on one line: [x, y, z], {key: value}
+            flow = isinstance(data[name], (list, dict))
             text = yaml.safe_dump({name: data[name]}, width=10**6, default_flow_style=flow)
             lines.append(pad + text.rstrip("\n").removeprefix("{").removesuffix("}")
                          if flow else pad + text.rstrip("\n"))
