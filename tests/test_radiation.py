@@ -15,7 +15,9 @@ from starsph.kernels import kernel_info
 from starsph.radiation import (BellLinOpacity, ConstantOpacity, ImplicitFLD, KrylovSettings,
                                PowerLawOpacity, RadiationSolveError, eddington_factor,
                                flux_limiter, solve_csr)
+from starsph.radiation.config import SolverConfig
 from starsph.radiation.implicit import _assemble
+from starsph.radiation.solver import KrylovSolver
 from starsph.tree import build_tree, morton_order, update_node_h
 from starsph.tree.neighbours import neighbour_lists
 
@@ -113,6 +115,75 @@ def test_a_solve_that_cannot_converge_raises_with_the_petsc_reason():
     with pytest.raises(RadiationSolveError, match="DIVERGED_ITS|DIVERGED_MAX_IT"):
         solve_csr(p["offsets"], p["nbrs"], values, b,
                   KrylovSettings(ksp_type="cg", pc_type="jacobi", rtol=1e-12, max_it=1))
+
+
+def jittered_lattice_system(nside, dt, seed=5):
+    """V (1 + dt L) x = b for pure diffusion (D = 1) on a periodic unit lattice of nside^3
+    particles moved by 0.1 spacing at random: the step matrix where diffusion dominates
+    (dt D / dx^2 = dt nside^2)."""
+    rng = np.random.default_rng(seed)
+    xyz = lattice("cubic", (0.0,) * 3, (1.0,) * 3, (nside,) * 3)
+    xyz = np.mod(xyz + rng.normal(0.0, 0.1 / nside, xyz.shape), 1.0)
+    p = static_particles(xyz, 1.0 / xyz.shape[1], 1.0)
+    n = p["m"].size
+    values = np.empty(p["nbrs"].size)
+    _assemble(KERNEL.kid, KERNEL.radkern, KERNEL.cnorm, p["offsets"], p["nbrs"], p["xyz"],
+              p["h"], p["m"], p["rho"], np.ones(n), p["period"], dt, p["m"] / p["rho"], values)
+    A = sp.csr_matrix((values, p["nbrs"], p["offsets"]), shape=(n, n))
+    return p, values, A, rng.random(n)
+
+
+@pytest.fixture(scope="module")
+def lattice_iterations():
+    """CG iterations to rtol 1e-12 of the default radiation.solver (CG, GAMG with its
+    petsc_options) and of ICC(0), Jacobi and plain GAMG on the diffusion step matrix at
+    N = 10^3 and 8N = 20^3 with the same dt (dt D / dx^2 = 1 and 4), each solution checked
+    against SuperLU's to 1e-10."""
+    d = SolverConfig()
+    settings = {"default": KrylovSettings(d.ksp_type, d.pc_type, 1e-12, d.atol, 2000,
+                                          d.petsc_option_pairs(), d.reuse_preconditioner)}
+    for pc in ("gamg", "icc", "jacobi"):
+        settings[pc] = KrylovSettings(ksp_type="cg", pc_type=pc, rtol=1e-12, max_it=2000)
+    its = {}
+    for nside in (10, 20):
+        p, values, A, b = jittered_lattice_system(nside, dt=1e-2)
+        direct = spla.spsolve(A.tocsc(), b)
+        for pc, setting in settings.items():
+            res = solve_csr(p["offsets"], p["nbrs"], values, b, setting)
+            assert np.max(np.abs(res.x - direct)) < 1e-10 * np.max(np.abs(direct)), pc
+            its[pc, nside] = res.iterations
+    return its
+
+
+def test_preconditioned_cg_iterations_from_n_to_8n(lattice_iterations):
+    """From N to 8N (h halves, so the condition number of the diffusion part grows 4x): the
+    default (GAMG, threshold 0.02) and plain GAMG stay flat (measured 11 -> 10 and 11 -> 11;
+    asserted growth <= 1.25x), while ICC(0) and Jacobi grow about as h^-1, the square root of
+    the condition number (measured 9 -> 15 and 24 -> 45; asserted 1.5x to 2.2x), ICC below
+    Jacobi."""
+    its = lattice_iterations
+    for pc in ("default", "gamg"):
+        assert its[pc, 20] <= 1.25 * its[pc, 10], pc
+    for pc in ("icc", "jacobi"):
+        assert 1.5 * its[pc, 10] <= its[pc, 20] <= 2.2 * its[pc, 10], pc
+    assert its["icc", 20] < its["jacobi", 20]
+
+
+def test_a_kept_preconditioner_solves_the_changed_matrix():
+    """reuse_pc: the GAMG set up on the dt = 1e-2 matrix serves the dt = 0.3 one (30x the
+    diffusion part, as a strongly nonlinear Picard iteration may change it); the solution is
+    that matrix's (SuperLU's to 1e-10).  The kept preconditioner turns indefinite here
+    (DIVERGED_INDEFINITE_PC, PETSc 3.26), so the solve is redone once with a fresh set-up
+    (asserted: one retry)."""
+    p, v1, _, b = jittered_lattice_system(10, dt=1e-2)
+    _, v2, A2, _ = jittered_lattice_system(10, dt=0.3)
+    direct = spla.spsolve(A2.tocsc(), b)
+    with KrylovSolver(p["offsets"], p["nbrs"],
+                      KrylovSettings("cg", "gamg", 1e-12, 1e-50, 2000, reuse_pc=True)) as k:
+        k.solve(v1, b)
+        res = k.solve(v2, b)
+        assert k.retries == 1
+    assert np.max(np.abs(res.x - direct)) < 1e-10 * np.max(np.abs(direct))
 
 
 def test_bad_solver_settings_name_the_key():
