@@ -133,10 +133,15 @@ def jittered_lattice_system(nside, dt, seed=5):
     return p, values, A, rng.random(n)
 
 
+#: GAMG with the weak-coupling threshold and symmetric SOR smoothing (docs/radiation.md)
+GAMG_SOR = (("mg_levels_ksp_type", "richardson"), ("mg_levels_pc_type", "sor"),
+            ("pc_gamg_threshold", "0.02"))
+
+
 @pytest.fixture(scope="module")
 def lattice_iterations():
-    """CG iterations to rtol 1e-12 of the default radiation.solver (CG, GAMG with its
-    petsc_options) and of ICC(0), Jacobi and plain GAMG on the diffusion step matrix at
+    """CG iterations to rtol 1e-12 of the default radiation.solver (CG with ICC(0)) and of
+    ICC(0), Jacobi, plain GAMG and GAMG_SOR on the diffusion step matrix at
     N = 10^3 and 8N = 20^3 with the same dt (dt D / dx^2 = 1 and 4), each solution checked
     against SuperLU's to 1e-10."""
     d = SolverConfig()
@@ -144,6 +149,7 @@ def lattice_iterations():
                                           d.petsc_option_pairs(), d.reuse_preconditioner)}
     for pc in ("gamg", "icc", "jacobi"):
         settings[pc] = KrylovSettings(ksp_type="cg", pc_type=pc, rtol=1e-12, max_it=2000)
+    settings["gamg_sor"] = KrylovSettings("cg", "gamg", 1e-12, 1e-50, 2000, GAMG_SOR, True)
     its = {}
     for nside in (10, 20):
         p, values, A, b = jittered_lattice_system(nside, dt=1e-2)
@@ -157,24 +163,27 @@ def lattice_iterations():
 
 def test_preconditioned_cg_iterations_from_n_to_8n(lattice_iterations):
     """From N to 8N (h halves, so the condition number of the diffusion part grows 4x): the
-    default (GAMG, threshold 0.02) and plain GAMG stay flat (measured 11 -> 10 and 11 -> 11;
-    asserted growth <= 1.25x), while ICC(0) and Jacobi grow about as h^-1, the square root of
-    the condition number (measured 9 -> 15 and 24 -> 45; asserted 1.5x to 2.2x), ICC below
-    Jacobi."""
+    default ICC(0) and Jacobi grow about as h^-1, the square root of the condition number
+    (measured 9 -> 15 and 24 -> 45; asserted 1.5x to 2.2x), ICC below Jacobi; plain GAMG
+    stays flat (11 -> 11; asserted growth <= 1.25x) and GAMG with SOR smoothing needs 4 -> 6
+    (asserted <= 1.5x), the fewest at both sizes."""
     its = lattice_iterations
-    for pc in ("default", "gamg"):
-        assert its[pc, 20] <= 1.25 * its[pc, 10], pc
-    for pc in ("icc", "jacobi"):
+    for pc in ("default", "icc", "jacobi"):
         assert 1.5 * its[pc, 10] <= its[pc, 20] <= 2.2 * its[pc, 10], pc
     assert its["icc", 20] < its["jacobi", 20]
+    assert its["gamg", 20] <= 1.25 * its["gamg", 10]
+    assert its["gamg_sor", 20] <= 1.5 * its["gamg_sor", 10]
+    for nside in (10, 20):
+        assert its["gamg_sor", nside] < min(its[pc, nside] for pc in ("gamg", "icc", "jacobi"))
 
 
 def test_a_kept_preconditioner_solves_the_changed_matrix():
     """reuse_pc: the GAMG set up on the dt = 1e-2 matrix serves the dt = 0.3 one (30x the
     diffusion part, as a strongly nonlinear Picard iteration may change it); the solution is
-    that matrix's (SuperLU's to 1e-10).  The kept preconditioner turns indefinite here
-    (DIVERGED_INDEFINITE_PC, PETSc 3.26), so the solve is redone once with a fresh set-up
-    (asserted: one retry)."""
+    that matrix's (SuperLU's to 1e-10).  With GAMG's default Chebyshev smoother the kept
+    preconditioner turns indefinite here (DIVERGED_INDEFINITE_PC, PETSc 3.26), so the solve
+    is redone once with a fresh set-up (asserted: one retry); with symmetric SOR smoothing
+    (GAMG_SOR), which reads the current matrix, no retry is needed (asserted)."""
     p, v1, _, b = jittered_lattice_system(10, dt=1e-2)
     _, v2, A2, _ = jittered_lattice_system(10, dt=0.3)
     direct = spla.spsolve(A2.tocsc(), b)
@@ -183,6 +192,12 @@ def test_a_kept_preconditioner_solves_the_changed_matrix():
         k.solve(v1, b)
         res = k.solve(v2, b)
         assert k.retries == 1
+    assert np.max(np.abs(res.x - direct)) < 1e-10 * np.max(np.abs(direct))
+    with KrylovSolver(p["offsets"], p["nbrs"],
+                      KrylovSettings("cg", "gamg", 1e-12, 1e-50, 2000, GAMG_SOR, True)) as k:
+        k.solve(v1, b)
+        res = k.solve(v2, b)
+        assert k.retries == 0
     assert np.max(np.abs(res.x - direct)) < 1e-10 * np.max(np.abs(direct))
 
 

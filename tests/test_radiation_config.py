@@ -67,15 +67,13 @@ def example_columns():
 # -- defaults ------------------------------------------------------------------------------------
 
 def test_defaults_validate_and_build():
-    """The default section validates, is off, and builds Bell & Lin, CG/GAMG (threshold 0.02,
-    the preconditioner reused over an update's Picard iterations) with a GMRES retry, and the
-    Picard settings of ImplicitFLD."""
+    """The default section validates, is off, and builds Bell & Lin, CG/ICC with a GMRES
+    retry, and the Picard settings of ImplicitFLD."""
     cfg = RadiationConfig()
     assert not cfg.enabled and cfg.opacity.type == "bell_lin"
     setup = build_radiation(cfg, PC_MSUN, schema.EosConfig())
     assert isinstance(setup.opacity, BellLinOpacity)
-    assert setup.solver == solver.KrylovSettings("cg", "gamg", 1e-10, 1e-50, 500,
-                                                 (("pc_gamg_threshold", "0.02"),), True)
+    assert setup.solver == solver.KrylovSettings("cg", "icc", 1e-10, 1e-50, 500)
     assert setup.fallback_solver.ksp_type == "gmres"
     assert (setup.nonlinear.rtol, setup.nonlinear.max_iterations) == (1e-8, 50)
     assert setup.boundary.type == "none" and setup.initial_temperature is None
@@ -142,8 +140,8 @@ def test_bad_input_names_the_key(load, radiation, key, fix):
 def test_options_while_disabled_are_refused(load):
     with pytest.raises(ConfigError, match="radiation.solver.pc_type differs from its default "
                                           "but radiation.enabled is false"):
-        load({"solver": {"pc_type": "jacobi"}})
-    assert not load({"solver": {"pc_type": "gamg"}}).radiation.enabled   # the default: fine
+        load({"solver": {"pc_type": "gamg"}})
+    assert not load({"solver": {"pc_type": "icc"}}).radiation.enabled   # the default: fine
 
 
 def test_the_run_checks_name_the_other_sections(load):

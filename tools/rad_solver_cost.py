@@ -45,7 +45,8 @@ from starsph.config import TIME, default_config, to_code  # noqa: E402
 from starsph.config.schema import RunConfig              # noqa: E402
 from starsph.config.yamlio import apply_override         # noqa: E402
 from starsph.radiation.implicit import ImplicitFLD       # noqa: E402
-from starsph.radiation.solver import KrylovSettings, RadiationSolveError  # noqa: E402
+from starsph.radiation.solver import (KrylovSettings, KrylovSolver,  # noqa: E402
+                                     RadiationSolveError)
 from starsph.tree.neighbours import neighbour_lists      # noqa: E402
 
 RADIATION_CLOUD = ("mhd.enabled=false", "problem.mass_to_flux=null", "eos.type=adiabatic",
@@ -67,6 +68,10 @@ OPTIONS = {
     "cg/gamg thr0.05 reuse": (*GAMG, (("pc_gamg_threshold", "0.05"),), True),
     "cg/gamg nsmooth0 reuse": (*GAMG, (("pc_gamg_agg_nsmooths", "0"),), True),
     "cg/gamg sor reuse": (*GAMG, (("mg_levels_pc_type", "sor"),), True),
+    "cg/gamg thr0.02": (*GAMG, (("pc_gamg_threshold", "0.02"),), False),
+    "cg/gamg thr0.02 ssor reuse": (*GAMG, (("pc_gamg_threshold", "0.02"),
+                                          ("mg_levels_ksp_type", "richardson"),
+                                          ("mg_levels_pc_type", "sor")), True),
     "cg/hypre": ("cg", "hypre", (), False),
 }
 
@@ -135,22 +140,36 @@ def update_args(sim):
     return args, fixed, t_lists, (offsets, nbrs)
 
 
+RETRIES = [0]                 # solves redone with a fresh preconditioner (reuse_pc)
+_close = KrylovSolver.close
+
+
+def _counting_close(self):
+    RETRIES[0] += self.retries
+    _close(self)
+
+
+KrylovSolver.close = _counting_close
+
+
 def petsc_time(event: str) -> float:
     return PETSc.Log.Event(event).getPerfInfo().get("time", 0.0)
 
 
 def time_update(sim, settings, args, fixed, repeat=1):
     """ImplicitFLD.step with ``settings``, the fastest of ``repeat``: (u, xi, report,
-    seconds, KSPSolve s, PCSetUp s)."""
+    seconds, KSPSolve s, PCSetUp s, solves redone with a fresh preconditioner)."""
     fld = sim.phys.radiation.implicit_fld(sim.phys.kinfo, settings)
     best = None
     for _ in range(repeat):
         ksp0, pc0 = petsc_time("KSPSolve"), petsc_time("PCSetUp")
+        RETRIES[0] = 0
         t0 = time.perf_counter()
         u, xi, rep = fld.step(*args, fixed=fixed)
         wall = time.perf_counter() - t0
         if best is None or wall < best[3]:
-            best = (u, xi, rep, wall, petsc_time("KSPSolve") - ksp0, petsc_time("PCSetUp") - pc0)
+            best = (u, xi, rep, wall, petsc_time("KSPSolve") - ksp0, petsc_time("PCSetUp") - pc0,
+                    RETRIES[0])
     return best
 
 
@@ -211,7 +230,7 @@ def main(argv=None) -> int:
             continue
         settings = KrylovSettings(ksp, pc, a.rtol, 1e-50, 2000, opts, reuse)
         try:
-            u, xi, rep, wall, t_ksp, t_pc = time_update(sim, settings, args, fixed, a.repeat)
+            u, xi, rep, wall, t_ksp, t_pc, retries = time_update(sim, settings, args, fixed, a.repeat)
         except RadiationSolveError as exc:
             print(f"| {a.n} | {name} | failed: {exc} | | | | | | | |", flush=True)
             continue
@@ -229,9 +248,11 @@ def main(argv=None) -> int:
                    krylov=kry, picard=rep.picard_iterations, changes=rep.changes,
                    ms_update=1e3 * t_update, ms_step=1e3 * wall, ms_lists=1e3 * t_lists,
                    ms_ksp=1e3 * t_ksp, ms_pcsetup=1e3 * t_pc, ms_hydro=1e3 * t_hydro,
-                   ratio=t_update / t_hydro, diff=diff, nnz_per_row=nnz / p.n)
+                   ratio=t_update / t_hydro, diff=diff, nnz_per_row=nnz / p.n,
+                   retries=retries)
         rows.append(row)
-        print(f"| {a.n} | {name} | {np.mean(kry):.1f} | {rep.picard_iterations} | "
+        print(f"| {a.n} | {name} | {np.mean(kry):.1f} (retries {retries}) | "
+              f"{rep.picard_iterations} | "
               f"{1e3 * t_update:.0f} | {1e3 * t_ksp:.0f} | {1e3 * t_pc:.0f} | "
               f"{1e3 * t_hydro:.0f} | {t_update / t_hydro:.2f} | {diff} |", flush=True)
     if rows:

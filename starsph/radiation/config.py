@@ -135,28 +135,33 @@ class SolverConfig(_Model):
     ksp_type: str = Field("cg", description=(
         f"Krylov method (PETSc KSP type): one of {', '.join(KSP_TYPES)}; cg needs the "
         "symmetric positive-definite matrix that diffusion and exchange give"))
-    pc_type: str = Field("gamg", description=(
-        f"Preconditioner (PETSc PC type): one of {', '.join(PC_TYPES)}; gamg (algebraic "
-        "multigrid) by default, with petsc_options pc_gamg_threshold 0.02 and "
-        "reuse_preconditioner: its CG iterations stay at about 10 per solve from 2000 to 10^5 "
-        "cloud particles, where jacobi's grow to 136 and icc's to 41, and it was the fastest "
-        "update at 10^5 (docs/radiation.md, 'Cost of the implicit update')"))
+    pc_type: str = Field("icc", description=(
+        f"Preconditioner (PETSc PC type): one of {', '.join(PC_TYPES)}; icc (incomplete "
+        "Cholesky, ICC(0)) by default: at 8000 to 10^5 cloud particles its update was faster "
+        "than jacobi's in every measurement, and as fast as gamg's within the scatter of the "
+        "measurements, with 41 CG iterations per solve at 10^5 against jacobi's 136 "
+        "(gamg: 8 to 10 at every N, but its set-up costs as much as the iterations it saves; "
+        "docs/radiation.md, 'Cost of the implicit update')"))
     rtol: float = Field(1e-10, gt=0, lt=1, description=(
         "Relative tolerance on the residual of each Picard correction (so on the change of E, "
         "not on E)"))
     atol: float = Field(1e-50, ge=0, description=(
         "Absolute tolerance on that residual's norm (code units of volume x energy density)"))
     max_it: int = Field(500, gt=0, description="Iteration limit of one Krylov solve")
-    reuse_preconditioner: bool = Field(True, description=(
+    reuse_preconditioner: bool = Field(False, description=(
         "Keep the preconditioner set up for an update's first Picard iteration for its later "
         "ones (their matrices differ only by the lagged limiter, opacities and linearisation): "
         "saves gamg's set-up; CG still converges to the solution of each iteration's matrix"))
     petsc_options: dict[str, Union[str, float, int, bool]] = Field(
-        default_factory=lambda: {"pc_gamg_threshold": 0.02}, description=(
+        default_factory=dict, description=(
             "Further PETSc options of the solve, names without the leading '-' (PETSc's manual "
-            "pages list them; an option of another preconditioner is unused); the default "
-            "pc_gamg_threshold 0.02 drops the weak couplings from gamg's aggregation graph, "
-            "which about halves its set-up on the SPH stencil of ~60 neighbours"))
+            "pages list them; an option of another preconditioner is unused), e.g. for gamg "
+            "with reuse_preconditioner: {pc_gamg_threshold: 0.02, mg_levels_ksp_type: "
+            "richardson, mg_levels_pc_type: sor} (the threshold drops weak couplings from the "
+            "aggregation graph, about halving the set-up; symmetric SOR smoothing reads the "
+            "current matrix, so a reused preconditioner stays positive definite, where the "
+            "default Chebyshev smoother keeps the eigenvalue bound of the matrix it was set up "
+            "on)"))
     fallback_ksp_type: Optional[str] = Field("gmres", description=(
         "Krylov method tried once more, same preconditioner, when the first does not converge "
         "(GMRES does not need the definiteness that grad v : P can break); null = no retry"))

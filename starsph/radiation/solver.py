@@ -101,14 +101,12 @@ class KrylovSolver:
         self.ksp.setTolerances(rtol=settings.rtol, atol=settings.atol, max_it=settings.max_it)
         prefix = f"starsph_rad{next(_PREFIX)}_"
         self.ksp.setOptionsPrefix(prefix)
-        opts = PETSc.Options(prefix)
+        # in the options database until close(): the multigrid levels read theirs
+        # (mg_levels_*) when the first solve sets the preconditioner up
+        self._options = PETSc.Options(prefix)
         for name, value in settings.options:
-            opts[name] = value
-        try:
-            self.ksp.setFromOptions()
-        finally:
-            for name, _ in settings.options:
-                opts.delValue(name)
+            self._options[name] = value
+        self.ksp.setFromOptions()
         self.solves = 0
         self.retries = 0           # solves redone with a fresh preconditioner (reuse_pc)
 
@@ -153,6 +151,8 @@ class KrylovSolver:
         return result
 
     def close(self) -> None:
+        for name, _ in self.settings.options:
+            self._options.delValue(name)
         for obj in (self.ksp, self.A, self.b, self.x):
             obj.destroy()
 
