@@ -16,6 +16,7 @@ import pytest
 
 from starsph.config import default_config
 from starsph.density import density_pass
+from starsph.tree.groups import Gas, KernelArgs
 from starsph.exact.sph_dispersion import LatticeSPH
 from starsph.ics.lattice import cube_lattice, lattice
 from starsph.integrate.simulation import Simulation
@@ -44,11 +45,10 @@ def sph_particles(xyz, m, vxyz, period):
     tree = build_tree(keys, xyz, h, m, 16)
     rho, omega, divv, nn = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
     hmax = 0.49 * period.min() / KERNEL.radkern if np.all(period > 0) else 1e30
-    nfail = density_pass(KERNEL.kid, KERNEL.radkern, KERNEL.cnorm, KERNEL.hfact, 1e-12, hmax,
-                         tree.start, tree.end, tree.right, tree.skip, tree.bmin, tree.bmax,
-                         tree.hmax, tree.leaves, xyz, vxyz, np.zeros((3, n)), m, h, period,
-                         np.ones(n, np.bool_), rho, omega, divv, np.zeros((3, n)),
-                         np.zeros(n), nn)
+    gas = Gas.of(xyz=xyz, vxyz=vxyz, axyz=np.zeros((3, n)), m=m, h=h, rho=rho, omega=omega,
+                 divv=divv, curlv=np.zeros((3, n)))
+    nfail = density_pass(KernelArgs.of(KERNEL), KERNEL.hfact, 1e-12, hmax, tree, gas, period,
+                         np.ones(n, np.bool_), np.zeros(n), nn)
     assert nfail == 0
     update_node_h(tree, h)
     offsets, nbrs = neighbour_lists(tree, xyz, h, period, KERNEL.radkern)

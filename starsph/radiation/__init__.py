@@ -22,6 +22,8 @@ Numba and PETSc with every configuration.
 """
 import importlib
 
+from ..lazy import lazy_exports
+
 # .config imports the config's base model (starsph.config.base), which loads starsph.config
 # first; the schema takes the section from .declaration (starsph.physics_registry).
 importlib.import_module("..config", __name__)
@@ -36,16 +38,4 @@ _EXPORTS = {
     "RadiationConfig": "config", "RadiationSetup": "config", "build_radiation": "config",
 }
 
-__all__ = list(_EXPORTS)
-
-
-def __getattr__(name):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(list(globals()) + __all__)
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _EXPORTS)

@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..kernels.shapes import kernel_fdf
-from ..tree.walk import min_image
+from ..tree.walk import separation
 from .limiter import flux_limiter
 from .solver import KrylovSettings, KrylovSolver, RadiationSolveError
 
@@ -55,10 +55,7 @@ def _gradient_norm(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, omega, E,
             j = nbrs[k]
             if j == i:
                 continue
-            dx = min_image(xyz[0, i] - xyz[0, j], period[0])
-            dy = min_image(xyz[1, i] - xyz[1, j], period[1])
-            dz = min_image(xyz[2, i] - xyz[2, j], period[2])
-            r = np.sqrt(dx * dx + dy * dy + dz * dz)
+            dx, dy, dz, r = separation(xyz, i, j, period)
             if r == 0.0:
                 continue
             w = m[j] * (E[j] - E[i]) * _dwdr(kid, radkern, cnorm, r, h[i]) / r
@@ -82,10 +79,7 @@ def _assemble(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, D, period, dt,
             if j == i:
                 kself = k
                 continue
-            dx = min_image(xyz[0, i] - xyz[0, j], period[0])
-            dy = min_image(xyz[1, i] - xyz[1, j], period[1])
-            dz = min_image(xyz[2, i] - xyz[2, j], period[2])
-            r = np.sqrt(dx * dx + dy * dy + dz * dz)
+            dx, dy, dz, r = separation(xyz, i, j, period)
             kij = 0.0
             if r > 0.0:
                 fbar = 0.5 * (_dwdr(kid, radkern, cnorm, r, h[i])

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..tree.walk import min_image
+from ..tree.walk import separation
 from .implicit import _dwdr
 
 
@@ -48,10 +48,7 @@ def radiation_force_pass(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, ome
             j = nbrs[k]
             if j == i:
                 continue
-            dx = min_image(xyz[0, i] - xyz[0, j], period[0])
-            dy = min_image(xyz[1, i] - xyz[1, j], period[1])
-            dz = min_image(xyz[2, i] - xyz[2, j], period[2])
-            r = np.sqrt(dx * dx + dy * dy + dz * dz)
+            dx, dy, dz, r = separation(xyz, i, j, period)
             if r == 0.0:
                 continue
             qj = prad[j] / (omega[j] * rho[j] * rho[j])

@@ -59,6 +59,15 @@ def min_image(dx, period):
     return dx
 
 
+@njit(cache=True, inline="always")
+def separation(xyz, i, j, period):
+    """Minimum-image x_i - x_j of particles i and j of the (3, N) positions, and its length."""
+    dx = min_image(xyz[0, i] - xyz[0, j], period[0])
+    dy = min_image(xyz[1, i] - xyz[1, j], period[1])
+    dz = min_image(xyz[2, i] - xyz[2, j], period[2])
+    return dx, dy, dz, np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 @njit(cache=True)
 def collect_candidates(leaf, radius, symmetric, radkern, start, end, right, skip, bmin, bmax,
                        hmax, xyz, h, period, buf):
