@@ -76,8 +76,7 @@ def _attach(sim):
                 p.xi[:] = self.initial_xi(sim)
 
         def started(self, sim):
-            from .stage import derived_fields
-            derived_fields(sim.state.particles, sim.phys.radiation, sim)
+            self.derived_fields(sim)
             self.limit_step(sim)
 
         def restarted(self, sim):

@@ -42,35 +42,13 @@ from ..integrate.energy import book
 from ..integrate.errors import SimulationError
 from ..integrate.stages import Stage, follow
 from ..tree.neighbours import neighbour_lists
-from .implicit import RadiationStepReport, _gradient_norm
-from .limiter import flux_limiter
+from .implicit import RadiationStepReport
 from .pressure import radiation_force_pass
 from .solver import RadiationSolveError
 
 log = logging.getLogger("starsph")
 
 N_CLOUD_KEY = "n_cloud"      # header entry: particles with iorig >= it are a cloud's medium
-
-
-def derived_fields(p, setup, sim, lists=None) -> None:
-    """Gas and radiation temperature, Rosseland opacity and flux limiter of the current
-    (rho, u, xi), written into the snapshot fields (lambda needs |grad E|: the CSR
-    ``lists`` (offsets, neighbours) of the current tree, built here when None)."""
-    T = setup.gas.temperature(p.u)
-    p.temperature[:] = T
-    E = p.rho * p.xi
-    p.radiation_temperature[:] = (np.maximum(E, 0.0) / setup.a_rad) ** 0.25
-    kr = setup.opacity.rosseland(p.rho, T)
-    p.kappa[:] = kr
-    if lists is None:
-        if sim.tree is None:
-            sim.order()
-        lists = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, sim.phys.kinfo.radkern)
-    k = sim.phys.kinfo
-    grad = np.empty(p.n)
-    _gradient_norm(k.kid, k.radkern, k.cnorm, *lists, p.xyz, p.h, p.m, p.rho, p.omega, E,
-                   sim.period, grad)
-    getattr(p, "lambda")[:] = flux_limiter(grad / (kr * p.rho * E))
 
 
 class RadiationWork(Stage):
@@ -288,8 +266,26 @@ class RadiationUpdate:
         cs_before = p.cs.copy()
         eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
         self.courant_after_update(sim, cs_before)
-        derived_fields(p, self.setup, sim, (offsets, nbrs))
+        self.derived_fields(sim, (offsets, nbrs))
         self.limit_step(sim)
+
+    def derived_fields(self, sim, lists=None) -> None:
+        """Gas and radiation temperature, Rosseland opacity and flux limiter of the current
+        (rho, u, xi), written into the snapshot fields (lambda needs |grad E|: the CSR
+        ``lists`` (offsets, neighbours) of the current tree, built here when None)."""
+        p, setup = sim.state.particles, self.setup
+        T = setup.gas.temperature(p.u)
+        p.temperature[:] = T
+        E = p.rho * p.xi
+        p.radiation_temperature[:] = (np.maximum(E, 0.0) / setup.a_rad) ** 0.25
+        if lists is None:
+            if sim.tree is None:
+                sim.order()
+            lists = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, sim.phys.kinfo.radkern)
+        lam, kr_rho = self.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E, T,
+                                       sim.period)
+        getattr(p, "lambda")[:] = lam
+        p.kappa[:] = kr_rho / p.rho
 
     def courant_after_update(self, sim, cs_before) -> None:
         """Shorten the next step of gas the update made hotter: the steps were set by the
