@@ -65,9 +65,10 @@ class ParticleSet:
 
     def reorder(self, perm: np.ndarray) -> None:
         """Permute every array by ``perm`` (e.g. the space-filling-curve order)."""
+        from .tree.morton import take_particles      # the snapshot readers load no Numba
         for f in self.fields:
             a = getattr(self, f.name)
-            setattr(self, f.name, np.ascontiguousarray(a[perm] if f.ncomp == 1 else a[:, perm]))
+            setattr(self, f.name, take_particles(a, perm))
 
     def set(self, name: str, values) -> None:
         """Assign a registry field by name, with a clear error for an unknown name."""

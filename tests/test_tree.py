@@ -476,3 +476,20 @@ def test_gather_within_matches_brute_force(periodic):
             assert np.array_equal(sep[3, :count], r2[i, want])
             nwrapped += int(np.count_nonzero(np.abs(xyz[:, i, None] - xyz[:, want]) > 0.5 * BOX))
     assert (nwrapped > 0) == periodic            # the periodic case does cross the boundary
+
+
+def test_take_particles_is_fancy_indexing():
+    """The threaded gather that reorders the particle arrays equals numpy's a[..., index]
+    exactly, for every dtype and shape the particle arrays have."""
+    from starsph.tree.morton import take_particles
+    rng = np.random.default_rng(3)
+    index = rng.permutation(1000)
+    for a in (rng.normal(size=1000), rng.normal(size=(3, 1000)), rng.integers(0, 9, 1000),
+              rng.integers(0, 9, (2, 1000)).astype(np.int32), rng.random(1000) < 0.5,
+              rng.normal(size=(3, 1000)).astype(np.float32), rng.normal(size=(3, 2000))[:, ::2]):
+        got = take_particles(a, index)
+        assert got.dtype == a.dtype and got.flags.c_contiguous
+        assert np.array_equal(got, a[..., index])
+    keep = np.flatnonzero(rng.random(1000) < 0.7)          # removal into sinks: fewer rows
+    a = rng.normal(size=(3, 1000))
+    assert np.array_equal(take_particles(a, keep), a[:, keep])

@@ -27,6 +27,7 @@ from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
 from ..kernels.softening import softening_tables
 from ..physics_registry import BEFORE, enabled
 from ..tree import build_tree, morton_order, update_node_h
+from ..tree.morton import take_particles
 from ..tree.groups import Gas, KernelArgs
 from .errors import SimulationError
 
@@ -34,7 +35,7 @@ from .errors import SimulationError
 def follow(a, index, n: int):
     """``a[..., index]`` for a per-particle array of the ``n`` particles; anything else as is."""
     if a is not None and a.shape[-1] == n:
-        return np.ascontiguousarray(a[..., index])
+        return take_particles(a, index)
     return a
 
 
@@ -115,7 +116,7 @@ class Order(Stage):
             lo = hi = None
         perm, keys = morton_order(p.xyz, lo, hi)
         p.reorder(perm)
-        ev.carried = [np.ascontiguousarray(a[..., perm]) for a in ev.carried]
+        ev.carried = [take_particles(a, perm) for a in ev.carried]
         sim.reorder(perm)
         sim.tree = build_tree(keys, p.xyz, p.h, p.m, sim.phys.leaf_size)
 

@@ -43,3 +43,33 @@ def morton_order(xyz: np.ndarray, lo=None, hi=None):
     keys = morton_keys(xyz, lo, extent)
     perm = np.argsort(keys, kind="stable")
     return perm, keys[perm]
+
+
+@njit(parallel=True, cache=True)
+def _take_1d(a, index, out):
+    for i in prange(index.shape[0]):
+        out[i] = a[index[i]]
+
+
+@njit(parallel=True, cache=True)
+def _take_2d(a, index, out):
+    for i in prange(index.shape[0]):
+        j = index[i]
+        for c in range(a.shape[0]):
+            out[c, i] = a[c, j]
+
+
+def take_particles(a: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``a[..., index]`` as a new contiguous array, gathered by all threads: the reordering of
+    the per-particle arrays (N,) and (k, N) along the curve, which numpy's fancy indexing does on
+    one thread (about 6 % of an MHD step at two threads)."""
+    index = np.asarray(index)
+    if a.ndim == 1:
+        out = np.empty(index.shape[0], dtype=a.dtype)
+        _take_1d(a, index, out)
+    elif a.ndim == 2:
+        out = np.empty((a.shape[0], index.shape[0]), dtype=a.dtype)
+        _take_2d(a, index, out)
+    else:
+        out = np.ascontiguousarray(a[..., index])
+    return out
