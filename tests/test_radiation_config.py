@@ -124,7 +124,10 @@ BAD = [
      "greater than 0"),
     ({"boundary": {"type": "radius"}}, "radiation.boundary.radius is required", "0.05 pc"),
     ({"boundary": {"radius": "1 pc"}}, "radiation.boundary.radius is only used", "remove it"),
-    ({"mode": "explicit"}, "radiation.mode explicit is not implemented", "use implicit"),
+    ({"explicit": {"safety": 0.2}}, "radiation.explicit is used only with radiation.mode "
+     "explicit", "set the mode"),
+    ({"mode": "explicit", "explicit": {"max_substeps": 0}}, "radiation.explicit.max_substeps: ",
+     "greater than or equal to 1"),
     ({"radiation_force": "sometimes"}, "radiation.radiation_force: ", "must be true"),
     ({"radiation_force": 1}, "radiation.radiation_force: ", "or false"),
     ({"opacity": {"type": "table", "file": "no/such/table.ecsv"}},

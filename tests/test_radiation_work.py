@@ -24,6 +24,7 @@ from starsph.kernels import kernel_info
 from starsph.particles import ParticleSet
 from starsph.physics import Physics
 from starsph.radiation import ImplicitFLD, KrylovSettings, PowerLawOpacity
+from starsph.radiation.explicit import ExplicitFLD
 from starsph.radiation.pressure import radiation_force_pass
 from starsph.state import Box, SimState
 from starsph.tree import build_tree, morton_order, update_node_h
@@ -133,12 +134,14 @@ def test_optically_thick_limit_of_a_linear_profile():
 
 # -- the work term in the update --------------------------------------------------------------------
 
+@pytest.mark.parametrize("mode", ["implicit", "explicit"])
 @pytest.mark.parametrize("theta", [-9.0, -3.0, -0.1, 0.5])
-def test_uniform_gas_follows_the_exact_propagator(theta):
+def test_uniform_gas_follows_the_exact_propagator(theta, mode):
     """Uniform, optically thick gas without exchange: the update gives E = E^n exp(-theta/3)
     (the adiabat E ~ rho^(4/3) for theta = -delta ln rho), to the Krylov tolerance, at any
     compression (backward Euler's 1/(1 + theta/3) would be singular at theta = -3); the
-    diagonal exp(lambda theta) V keeps the matrix positive definite for CG."""
+    diagonal exp(lambda theta) V keeps the matrix positive definite for CG.  The explicit
+    update's substeps multiply to the same factor."""
     s = sph_particles(lattice("cubic", (0.0,) * 3, (1.0,) * 3, (8,) * 3), 1 / 512,
                       np.zeros((3, 512)), np.ones(3))
     n = s["m"].shape[0]
@@ -147,8 +150,9 @@ def test_uniform_gas_follows_the_exact_propagator(theta):
         def planck(self, rho, T):
             return np.zeros(np.shape(rho))
 
-    up = ImplicitFLD(NoExchange(1e6), 1.0, 1.0, 1.0, KERNEL,
-                     solver=KrylovSettings("cg", "jacobi", 1e-12, 1e-50, 500), tol=1e-10)
+    up = (ImplicitFLD(NoExchange(1e6), 1.0, 1.0, 1.0, KERNEL,
+                      solver=KrylovSettings("cg", "jacobi", 1e-12, 1e-50, 500), tol=1e-10)
+          if mode == "implicit" else ExplicitFLD(NoExchange(1e6), 1.0, 1.0, 1.0, KERNEL))
     xi = np.full(n, 2.0) / s["rho"]
     u, xi_new, report = up.step(0.1, s["offsets"], s["nbrs"], s["xyz"], s["h"], s["m"],
                                 s["rho"], s["omega"], np.ones(n), xi, s["period"],

@@ -234,6 +234,16 @@ class BoundaryConfig(_Model):
         return self
 
 
+class ExplicitConfig(_Model):
+    safety: float = Field(0.5, gt=0, le=1, description=(
+        "Substep of radiation.mode explicit as a fraction of forward Euler's stability limit "
+        "2/s (s: Gershgorin's bound on the diffusion and exchange rates); <= 0.5 keeps E and "
+        "u positive"))
+    max_substeps: int = Field(100000, ge=1, description=(
+        "Most substeps one explicit update may take before the run stops (the substep is "
+        "the diffusion time of a smoothing length, kappa rho h^2 / c)"))
+
+
 class InitialConfig(_Model):
     temperature: Optional[PositiveTemperature] = Field(None, description=(
         "Initial radiation temperature, E = a T^4; null = each particle's gas temperature "
@@ -262,8 +272,11 @@ class RadiationConfig(_Model):
         "exchange (Whitehouse & Bate 2004; Whitehouse, Bate & Monaghan 2005); needs eos.type "
         "adiabatic, whose gamma is the ideal gas's"))
     mode: Literal["implicit", "explicit"] = Field("implicit", description=(
-        "implicit: backward Euler over each step with a PETSc Krylov solve (explicit is not "
-        "implemented)"))
+        "implicit: backward Euler over each step with a PETSc Krylov solve; explicit: forward "
+        "Euler substeps at the diffusion time of a smoothing length, for comparison runs on "
+        "test problems (radiation.explicit)"))
+    explicit: ExplicitConfig = Field(default_factory=ExplicitConfig, description=(
+        "Substeps of radiation.mode explicit"))
     opacity: OpacityConfig = Field(default_factory=BellLinOpacityConfig, discriminator="type",
                                    description="Planck and Rosseland mean opacities")
     mu: float = Field(2.381, gt=0, description=(
@@ -312,8 +325,9 @@ class RadiationConfig(_Model):
 
     @model_validator(mode="after")
     def _check(self):
-        if self.mode == "explicit":
-            raise ValueError("radiation.mode explicit is not implemented yet: use implicit")
+        if self.mode == "implicit" and self.explicit != ExplicitConfig():
+            raise ValueError("radiation.explicit is used only with radiation.mode explicit: "
+                             "set the mode or remove radiation.explicit")
         if self.enabled:
             return self
         default = _defaults()
@@ -358,6 +372,17 @@ class RadiationSetup:
     radiation_force: bool
     initial_temperature: Optional[float]      # K; None = the gas temperature
     dt_exchange: Optional[float] = None       # step <= dt_exchange u/|du/dt|; None = no limit
+    explicit_safety: float = 0.5              # radiation.explicit (mode explicit only)
+    explicit_max_substeps: int = 100_000
+
+    def update(self, kernel_info, solver: Optional[KrylovSettings] = None):
+        """The update of ``mode``: :meth:`implicit_fld`, or the explicit substeps of
+        :class:`~.explicit.ExplicitFLD`."""
+        if self.mode == "explicit":
+            from .explicit import ExplicitFLD
+            return ExplicitFLD(self.opacity, self.gas.c_v, self.a_rad, self.c_light,
+                               kernel_info, self.explicit_safety, self.explicit_max_substeps)
+        return self.implicit_fld(kernel_info, solver)
 
     def implicit_fld(self, kernel_info, solver: Optional[KrylovSettings] = None):
         """The :class:`~.implicit.ImplicitFLD` update with these settings (``solver``
@@ -442,4 +467,5 @@ def build_radiation(section: RadiationConfig, units, eos) -> RadiationSetup:
         gas=IdealGas.in_units(eos.gamma, section.mu, units), a_rad=a_rad, c_light=c_light,
         boundary=boundary, radiation_force=section.radiation_force,
         initial_temperature=None if initial is None else _kelvin(initial),
-        dt_exchange=section.dt_exchange)
+        dt_exchange=section.dt_exchange, explicit_safety=section.explicit.safety,
+        explicit_max_substeps=section.explicit.max_substeps)

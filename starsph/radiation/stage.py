@@ -6,7 +6,9 @@ or at the end of each block of individual steps when every particle is synchroni
 dt_block), it builds the CSR neighbour lists on the tree of the last evaluation
 (:func:`starsph.tree.neighbours.neighbour_lists`), advances u and xi = E/rho by backward Euler
 (:class:`.implicit.ImplicitFLD`: diffusion plus gas-radiation exchange, Whitehouse & Bate 2004,
-MNRAS 350, 1078; Whitehouse, Bate & Monaghan 2005, MNRAS 364, 1367), writes them back and
+MNRAS 350, 1078; Whitehouse, Bate & Monaghan 2005, MNRAS 364, 1367), or with ``radiation.mode:
+explicit`` by forward-Euler substeps of the same equations (:class:`.explicit.ExplicitFLD`),
+writes them back and
 re-evaluates the pressure and sound speed of the new u, shortening the next step of gas that
 got hotter by c_s(before)/c_s(after) (the step was set with the old sound speed).  Boundary
 particles (``radiation.boundary``) have E held at a T_ambient^4 from the start; a cloud's
@@ -122,13 +124,14 @@ class RadiationUpdate:
         setup = sim.phys.radiation
         kinfo = sim.phys.kinfo
         self.setup = setup
-        self.fld = setup.implicit_fld(kinfo)
-        self.fallback = (None if setup.fallback_solver is None
+        self.fld = setup.update(kinfo)
+        self.fallback = (None if setup.fallback_solver is None or setup.mode == "explicit"
                          else setup.implicit_fld(kinfo, setup.fallback_solver))
         self.report = RadiationStepReport()
         self.dt_limit = math.inf
-        log.info("radiation: implicit diffusion and gas-radiation exchange after each step; "
+        log.info("radiation: %s diffusion and gas-radiation exchange after each step; "
                  "the radiation pressure lambda E (its force and its work) %s",
+                 "explicit (substepped)" if setup.mode == "explicit" else "implicit",
                  "on" if setup.radiation_force else "off (radiation.radiation_force: the "
                  "radiation moves with the gas as xi = E/rho)")
         b = setup.boundary
