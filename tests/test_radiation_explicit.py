@@ -66,32 +66,19 @@ def test_smaller_substeps_converge(tmp_path):
 def test_exchange_follows_the_ode(tmp_path, monkeypatch):
     """``rad_equilibration`` (cooling, 6^3): uniform gas has no diffusion, so each step is one
     substep whose exchange is the backward Euler of the implicit update, solved here particle
-    by particle (Newton on WBM05's quartic): T_gas within 0.65 % of the ODE at every step, the
-    implicit update's figure (tests/test_radiation_runs.py), and sum m (u + xi) conserved."""
-    from scipy.integrate import solve_ivp
-    import astropy.constants as ac
+    by particle (Newton on WBM05's quartic): T_gas within 0.65 % of the problem's reference
+    ODE (scipy Radau) at every step, the implicit update's figure
+    (tests/test_radiation_runs.py), and the total energy conserved."""
     from starsph.problems import rad_equilibration
     monkeypatch.setattr(rad_equilibration, "report", lambda run_dir, cfg: [])
     cfg = explicit("rad_equilibration")
     cfg.problem.resolution = 6
     driver.run(cfg, tmp_path)
-    c, a = ac.c.cgs.value, (4 * ac.sigma_sb / ac.c).cgs.value
-    c_v = (ac.k_B / ((5 / 3 - 1) * 0.6 * ac.m_p)).cgs.value
-    rho, kappa, e_rad, e_gas, side = 1e-7, 0.4, 1e12, 1e10, 1e16
-    units = cfg.units.code_units()
-    ev = read_ev(tmp_path / f"{cfg.name}01.ev")
-    erg = units.umass * units.udist ** 2 / units.utime ** 2
-    t = np.asarray(ev["time"]) * units.utime
-    T = np.asarray(ev["etherm"]) * erg / (rho * side ** 3 * c_v)
-
-    def rhs(_, y):
-        q = c * kappa * rho * (y[1] - a * (y[0] / (rho * c_v)) ** 4)
-        return [q, -q]
-    sol = solve_ivp(rhs, (0.0, t[-1]), [e_gas, e_rad], method="Radau", t_eval=t[1:],
-                    rtol=1e-12, atol=[1e-14 * e_gas, 1e-2])
-    assert sol.success and t.size > 300
-    err = np.abs(T[1:] / (sol.y[0] / (rho * c_v)) - 1.0)
+    t, T, _ = rad_equilibration.run_temperatures(tmp_path, cfg)
+    assert t.size > 300
+    err = np.abs(T[1:] / rad_equilibration.ode_solution(cfg, t[1:]) - 1.0)
     assert err.max() < 6.5e-3
+    ev = read_ev(tmp_path / f"{cfg.name}01.ev")
     assert np.all(ev["radpicard"][1:] == 1)
     assert np.allclose(ev["etot"], ev["etot"][0], rtol=1e-12)
 
