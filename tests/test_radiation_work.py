@@ -166,7 +166,7 @@ def test_uniform_gas_follows_the_exact_propagator(theta, mode):
 NSIDE, AMP, KAPPA = 12, 1e-2, "40 cm2/g"
 
 
-def wave_simulation():
+def wave_simulation(dt_max=None):
     """A periodic 12^3 cubic lattice of optically thick (kappa rho L = 1e5), radiation-
     dominated gas (E / rho u = 3.6e5 at T = 1e4 K) in a standing wave v_x = AMP c_r sin(kx)."""
     cfg = default_config("rad_diffusion")
@@ -175,6 +175,8 @@ def wave_simulation():
     cfg.radiation.radiation_force = True  # the problem's static default is false
     cfg.radiation.dt_exchange = None      # the test sets the step (the gas holds 2.7e-6 of it)
     cfg.numerics.tol_h = 1e-10            # rho to far below the wave's 1 % (default 1e-4)
+    if dt_max is not None:
+        cfg.time.dt_max = dt_max
     phys = Physics.from_config(cfg)
     from starsph.problems import rad_diffusion
     q = rad_diffusion.parameters(cfg)
@@ -279,3 +281,41 @@ def test_total_energy_converges_with_the_step(waves):
     e40, e80 = (np.max(np.abs(waves[s]["err"])) for s in (40, 80))
     assert e80 < 0.3 * e40
     assert e80 < 5e-3
+
+
+def test_the_step_resolves_the_radiation_pressure_sound_speed():
+    """With radiation_force the 'radiation pressure' constraint gives every particle
+    C_cour h / sqrt(c_s^2 + (4/3) lambda E / rho): in the wave's radiation-dominated gas
+    (c_s / c_r = 2e-3, lambda = 1/3) that is C_cour h / c_r, c_r^2 = (4/9) E / rho, about 400
+    times shorter than the gas Courant step.  Stepping the wave with the steps the driver
+    chooses (33 per period) gives the gamma = 4/3 frequency of the SPH dispersion relation
+    within 1e-2 (measured 2.5e-3) and keeps kinetic + gas + radiation energy within 5e-2 of
+    the wave's kinetic energy over the period (measured 2.0e-2; 1.2e-2 at 40 fixed steps,
+    test_total_energy_converges_with_the_step)."""
+    sim, k, c_r, side = wave_simulation(dt_max=1e30)      # no ceiling below the wave's steps
+    p = sim.state.particles
+    c = sim.timestep.by_name["radiation pressure"]
+    lam = 1.0 / 3.0                                   # uniform E: R = 0
+    expect = sim.phys.c_cour * p.h / np.sqrt(p.cs ** 2 + (4.0 / 3.0) * lam * p.rho * p.xi / p.rho)
+    assert np.allclose(c.dt, expect, rtol=1e-6, atol=0)
+    assert np.allclose(c.dt, sim.phys.c_cour * p.h / c_r, rtol=1e-3)
+    assert sim.state.dt_next == pytest.approx(float(c.dt.min()), rel=1e-12)
+    assert np.min(p.cs) < 3e-3 * c_r
+    lat = LatticeSPH.build(sim.phys.kernel, "cubic", sim.phys.hfact)
+    dx = side / NSIDE
+    omega = math.sqrt(lat.longitudinal_omega2(np.array([k * dx, 0, 0]), 4.0 / 3.0)) * c_r / dx
+    kin0, etot0 = energies(p)
+    t, mode, err = [0.0], [AMP * c_r], [0.0]
+    while sim.state.time < 2 * math.pi / omega:
+        sim.step(sim.state.dt_next)
+        kin, etot = energies(p)
+        t.append(sim.state.time)
+        x = p.xyz[0]
+        mode.append(float(np.sum(p.vxyz[0] * np.sin(k * x)) / np.sum(np.sin(k * x) ** 2)))
+        err.append((etot - etot0) / kin0)
+    assert 25 < len(t) - 1 < 60
+    zeros = zero_crossings(np.array(t), np.array(mode))
+    assert zeros.size == 2
+    off = np.max(np.abs(np.array([0.5 * math.pi, 1.5 * math.pi]) / zeros / omega - 1.0))
+    assert off < 1e-2
+    assert np.max(np.abs(err)) < 5e-2

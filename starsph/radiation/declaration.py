@@ -53,6 +53,13 @@ def _stages(sim):
     return [("forces", RadiationWork(sim))]
 
 
+def _constraints(phys, n):
+    if not phys.radiation.radiation_force:
+        return []
+    from .stage import RadiationCourant
+    return [RadiationCourant(n)]
+
+
 def _attach(sim):
     from .stage import RadiationUpdate
 
@@ -101,5 +108,5 @@ DECLARATION = PhysicsDeclaration(
     name="radiation", section="starsph.radiation.config:RadiationConfig",
     description="Radiation: flux-limited diffusion",
     fields=FIELDS, params=_params, check_run=_check_run, attach=_attach, split=True,
-    stages=_stages,
+    stages=_stages, constraints=_constraints,
     ev_columns=EV_COLUMNS, energy_columns=("erad",), budget_columns=("eboundary",))

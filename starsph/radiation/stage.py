@@ -42,6 +42,7 @@ import numpy as np
 from ..eos import eos_pass
 from ..integrate.energy import book
 from ..integrate.errors import SimulationError
+from ..integrate.constraints import Constraint
 from ..integrate.stages import Stage, follow
 from ..tree.neighbours import neighbour_lists
 from .implicit import RadiationStepReport
@@ -53,6 +54,17 @@ log = logging.getLogger("starsph")
 N_CLOUD_KEY = "n_cloud"      # header entry: particles with iorig >= it are a cloud's medium
 
 
+class RadiationCourant(Constraint):
+    """C_cour h / sqrt(c_s^2 + (4/3) p_r / rho), p_r = lambda E (with
+    ``radiation.radiation_force``): the step resolves the sound speed of gas and radiation
+    pressure together (gas and radiation compressed adiabatically, the radiation as a
+    gamma = 4/3 gas where it is optically thick: c_r^2 = (4/9) E / rho), which the force
+    loop's signal speed, built on the gas c_s, does not see.  Filled by :class:`RadiationWork`
+    at each evaluation, with E predicted to the time evaluated."""
+
+    name = "radiation pressure"
+
+
 class RadiationWork(Stage):
     """After the forces (with ``radiation.radiation_force``): theta += dt (div v_start +
     div v_end)/2 for each evaluated particle over the step it closes (the trapezoidal rule on
@@ -61,7 +73,8 @@ class RadiationWork(Stage):
     (:func:`.pressure.radiation_force_pass`; lambda of the current E and T, on CSR lists of
     the current tree).  The two use the same pairs, so the force's power is minus the rate of
     the work term at each evaluation (:mod:`.pressure`).  div v is a restart field, so the
-    previous one is the snapshot's after a restart."""
+    previous one is the snapshot's after a restart.  It also fills the timestep constraint
+    :class:`RadiationCourant` of the evaluated particles."""
 
     name, phase = "radiation", "force"
 
@@ -69,6 +82,7 @@ class RadiationWork(Stage):
         p = sim.state.particles
         self.theta = np.zeros(p.n)
         self.divv_last = p.divv.copy()
+        self.constraint = sim.timestep.by_name[RadiationCourant.name]
 
     def reorder(self, perm, n):
         self.theta = follow(self.theta, perm, n)
@@ -88,9 +102,11 @@ class RadiationWork(Stage):
         E = p.rho * xi
         lam, _ = rad.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E,
                                  rad.setup.gas.temperature(u), sim.period)
+        prad = lam * self.predicted(sim, E, lam)
         radiation_force_pass(k.kid, k.radkern, k.cnorm, *lists, p.xyz, p.h, p.m, p.rho,
-                             p.omega, lam * self.predicted(sim, E, lam), sim.period, act,
-                             p.axyz)
+                             p.omega, prad, sim.period, act, p.axyz)
+        c_eff = np.sqrt(p.cs[act] ** 2 + (4.0 / 3.0) * prad[act] / p.rho[act])
+        self.constraint.dt[act] = sim.phys.c_cour * p.h[act] / c_eff
 
     def predicted(self, sim, E, lam):
         """E with the work of the steps since the last update, E exp(-lambda theta) (as the
