@@ -18,26 +18,14 @@ import numba
 
 from .config import TIME, resolved_yaml, restart_config, to_code
 from .integrate import Simulation, SimulationError
+from .integrate.diagnostics import EV_COLUMNS, ev_columns  # noqa: F401  (the .ev layout)
 from .io.evfile import EvFile
 from .io.snapshot import find_snapshots, latest_valid_snapshot, read_snapshot, snapshot_path, write_snapshot
 from .physics import Physics
-from .physics_registry import enabled
 from .problems import problem_module
 from .units import Clock
 
 log = logging.getLogger("starsph")
-
-EV_COLUMNS = ["time", "ekin", "etherm", "emag", "epsi", "epot", "etot", "totmom", "angtot",
-              "rhomax", "rhoave", "dt", "rmsmach", "vrms", "xcom", "ycom", "zcom", "alphamax",
-              "px", "py", "pz", "Lx", "Ly", "Lz", "hdivbbmax", "hdivbbave", "nsink", "msink",
-              "eaccreted", "edissip", "ebudget"]
-
-
-def ev_columns(phys) -> list[str]:
-    """The .ev columns of a run with physics ``phys``: :data:`EV_COLUMNS`, then those of the
-    declared physics it has (:mod:`starsph.physics_registry`; so the .ev files of other runs,
-    and their restarts, keep their columns)."""
-    return EV_COLUMNS + [c for decl in enabled(phys) for c in decl.ev_columns]
 
 
 @dataclass

@@ -28,7 +28,7 @@ class Field:
     gadget: str | None = None    # name in /PartType0 (hard link), if any
     unit: str = ""               # astropy unit string of the cgs value, for humans
     disk_dtype: str | None = None
-    feature: str = ""            # "" for every run; "mhd", "gravity" only for runs with them
+    feature: str = ""            # "" for every run; "gravity" etc. only for runs with them
 
     @property
     def stored_dtype(self) -> str:
@@ -36,7 +36,7 @@ class Field:
 
 
 #: The fields of every run and of the physics written out here; the self-declaring physics
-#: (:mod:`starsph.physics_registry`) add theirs after these.
+#: (:mod:`starsph.physics_registry`: MHD, radiation) add theirs after these.
 CORE_FIELDS: tuple[Field, ...] = (
     Field("iorig", 1, "int64", (0, 0, 0), "unique particle identifier", True, "ParticleIDs"),
     Field("itype", 1, "int8", (0, 0, 0), "particle type (1 = gas, Phantom convention)", True),
@@ -72,24 +72,9 @@ CORE_FIELDS: tuple[Field, ...] = (
           feature="individual"),
     Field("dt", 1, "float64", (0, 0, 1), "timestep the last force evaluation allowed", True,
           None, "s", feature="individual"),
-    # -- SPMHD (Price 2012; Tricco, Price & Bate 2016): B/rho and psi/c_h are evolved
-    Field("Bevol", 3, "float64", ("B", 3, -1, 0), "evolved B/rho", True, None, "G cm3 g-1",
-          feature="mhd"),
-    Field("psi", 1, "float64", ("B",), "divergence-cleaning field psi/c_h", True, None, "G",
-          feature="mhd"),
-    Field("dBevoldt", 3, "float64", ("B", 3, -1, -1), "d(B/rho)/dt at the last force evaluation",
-          True, None, "G cm3 g-1 s-1", feature="mhd"),
-    Field("dpsidt", 1, "float64", ("B", 0, 0, -1), "d(psi/c_h)/dt at the last force evaluation",
-          True, None, "G s-1", feature="mhd"),
-    Field("Bxyz", 3, "float64", ("B",), "magnetic field B (including any external field)",
-          False, "MagneticField", "G", feature="mhd"),
-    Field("divB", 1, "float64", ("B", -1, 0, 0), "div B (difference operator)", False, None,
-          "G cm-1", "float32", feature="mhd"),
-    Field("curlBxyz", 3, "float64", ("B", -1, 0, 0), "curl B", False, None, "G cm-1", "float32",
-          feature="mhd"),
 )
 
-CORE_FEATURES = ("mhd", "gravity", "temperature", "individual")
+CORE_FEATURES = ("gravity", "temperature", "individual")
 
 
 def _assemble() -> None:

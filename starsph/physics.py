@@ -1,17 +1,14 @@
 """Resolved physics and numerics parameters of a run, in code units, for the jitted loops."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .eos import ADIABATIC, BAROTROPIC, EOS_IDS, ISOTHERMAL
-from .forces.force_loop import (MHD_ALPHA_B, MHD_COMPRESSION, MHD_NPAR, MHD_OVERCLEAN, MHD_SIGMA,
-                                MHD_TENSILE, SIGNAL_PRESSURE, SIGNAL_VELOCITY, TENSILE_ALWAYS,
-                                TENSILE_BETA_RAMP, TENSILE_NONE)
-
-TENSILE_MODES = {"beta_ramp": TENSILE_BETA_RAMP, "always": TENSILE_ALWAYS, "none": TENSILE_NONE}
+from .forces.force_loop import SIGNAL_PRESSURE, SIGNAL_VELOCITY
 from .kernels import kernel_info
 from .physics_registry import declarations, enabled
 
@@ -39,15 +36,6 @@ class Physics:
     dt_min: float = 0.0                   # stop when the timestep falls below this
     individual: bool = False              # individual power-of-two timesteps
     max_energy_error: float = math.inf    # stop when |E - E0| exceeds this times the energy scale
-    # SPMHD (forces/force_loop.py)
-    mhd: bool = False
-    alpha_B: float = 1.0                  # artificial resistivity coefficient
-    clean_sigma: float = 1.0              # parabolic decay: tau = h/(sigma c_h)
-    overclean: float = 1.0                # c_h = overclean * fast speed; 0 switches cleaning off
-    clean_compression: float = 2.0        # ... + clean_compression * h max(0, -div v)
-    tensile: int = TENSILE_BETA_RAMP
-    B_external: tuple = (0.0, 0.0, 0.0)   # uniform external field (code units)
-    max_mean_hdivb: float = math.inf      # stop when the mean h|div B|/|B| exceeds this
     # barotropic EOS table (eos/barotropic.py), code units
     baro_breaks: tuple = ()
     baro_gammas: tuple = ()
@@ -58,8 +46,8 @@ class Physics:
     gravity: bool = False
     theta: float = 0.5
     # the self-declaring physics (starsph.physics_registry): (name, code-unit parameters) of
-    # those enabled, read as phys.<name> (None when disabled): sinks (sinks.config.SinkParams),
-    # radiation
+    # those enabled, read as phys.<name> (None when disabled): mhd (mhd.params.MHDParams, also
+    # the force loop's flag), sinks (sinks.config.SinkParams), radiation
     declared: tuple = ()
 
     def __getattr__(self, name):
@@ -71,14 +59,17 @@ class Physics:
                 return None
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
-    @property
-    def mhd_par(self) -> np.ndarray:
-        """The scalars of the MHD terms, in the slots of forces.force_loop.MHD_*."""
-        par = np.zeros(MHD_NPAR)
-        par[MHD_ALPHA_B], par[MHD_SIGMA] = self.alpha_B, self.clean_sigma
-        par[MHD_OVERCLEAN], par[MHD_TENSILE] = self.overclean, self.tensile
-        par[MHD_COMPRESSION] = self.clean_compression
-        return par
+    def replace(self, **changes) -> "Physics":
+        """A copy with ``changes``: of fields, or of a declared physics' parameters by its name
+        (e.g. ``mhd=MHDParams(...)``; None switches it off)."""
+        names = {d.name for d in declarations()}
+        declared = dict(self.declared)
+        for name in names & set(changes):
+            declared[name] = changes.pop(name)
+        order = [d.name for d in declarations()]
+        kept = tuple((k, v) for k, v in sorted(declared.items(), key=lambda kv: order.index(kv[0]))
+                     if v is not None)
+        return dataclasses.replace(self, declared=kept, **changes)
 
     @property
     def kinfo(self):
@@ -98,11 +89,7 @@ class Physics:
         """Values written to the snapshot header (Phantom names where they exist)."""
         out = {"hfact": self.hfact, "ieos": self.ieos, "gamma": self.gamma, "polyk": self.polyk,
                "kernel": self.kernel, "alpha": self.alpha_init, "alphau": self.alpha_u,
-               "beta": self.beta, "mhd": self.mhd, "gravity": self.gravity}
-        if self.mhd:
-            out.update({"alphaB": self.alpha_B, "psidecayfac": self.clean_sigma,
-                        "overcleanfac": self.overclean, "Bextx": self.B_external[0],
-                        "Bexty": self.B_external[1], "Bextz": self.B_external[2]})
+               "beta": self.beta, "mhd": self.mhd is not None, "gravity": self.gravity}
         for decl in enabled(self):
             if decl.header is not None:
                 out.update(decl.header(getattr(self, decl.name)))
@@ -116,17 +103,6 @@ class Physics:
         cs = to_code(cfg.eos.cs, units, VELOCITY) if ieos == ISOTHERMAL else 0.0
         dt_max = to_code(cfg.time.dt_max, units, TIME)
         visc = cfg.viscosity
-        mhd = cfg.mhd
-        mhd_kwargs = {}
-        if mhd.enabled:
-            mhd_kwargs = dict(
-                mhd=True, alpha_B=mhd.resistivity.alpha_B, clean_sigma=mhd.cleaning.sigma,
-                overclean=mhd.cleaning.overclean if mhd.cleaning.enabled else 0.0,
-                clean_compression=mhd.cleaning.compression,
-                tensile=TENSILE_MODES[mhd.tensile_correction],
-                B_external=tuple(mhd.external_field.code_vector(units, None))
-                if mhd.external_field is not None else (0.0, 0.0, 0.0),
-                max_mean_hdivb=mhd.max_mean_hdivb)
         max_err = cfg.numerics.max_energy_error
         eos_kwargs = {}
         if ieos == BAROTROPIC:
@@ -136,7 +112,7 @@ class Physics:
                               polyk=table.cs0**2)
         declared = tuple((d.name, d.params(cfg, units)) for d in declarations()
                          if getattr(cfg, d.name).enabled and d.params is not None)
-        return cls(**mhd_kwargs, **eos_kwargs, declared=declared, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
+        return cls(**eos_kwargs, declared=declared, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
                    kernel=cfg.kernel.name, hfact=cfg.kernel.resolved_hfact, ieos=ieos,
                    gamma=cfg.eos.gamma if ieos == ADIABATIC else 1.0,
                    **({} if ieos == BAROTROPIC else {"polyk": cs * cs}),

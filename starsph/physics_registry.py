@@ -4,8 +4,9 @@ package, and :data:`DECLARATION_MODULES` registers it (one line).
 From the declarations the rest of the code takes, with no branch of its own for that physics:
 
 - the config section ``<name>:`` of :class:`starsph.config.schema.RunConfig` (its pydantic
-  model ``section``, which has an ``enabled`` flag, and ``description``) and the checks against
-  the other sections (``check_run``);
+  model ``section``, which has an ``enabled`` flag, and ``description``), placed after the
+  sections every run has or right after the one named by ``section_after``, and the checks
+  against the other sections (``check_run``);
 - the particle fields (``fields``: :class:`starsph.fields.Field` records whose ``feature`` is
   the name) in :data:`starsph.fields.PARTICLE_FIELDS`, hence in snapshots and restarts;
 - the code-unit parameters (``params(cfg, units)``, when the section is enabled), which the
@@ -20,10 +21,14 @@ From the declarations the rest of the code takes, with no branch of its own for 
 - what a run without the physics refuses (``check_off(sim)``, raising SimulationError when the
   state carries the physics' data; the declared particle fields are checked without it);
 - its ``.ev`` columns (``ev_columns``, filled by the runtime's ``ev_row(sim)``), of which
-  ``energy_columns`` are part of ``etot`` and ``budget_columns`` booked into ``ebudget``.
+  ``energy_columns`` are part of ``etot`` and ``budget_columns`` booked into ``ebudget``;
+  they are written only by runs that have the physics, after every run's columns, unless
+  ``ev_every_run``: then they are in every run's layout
+  (:data:`starsph.integrate.diagnostics.EV_COLUMNS`), zeros without the physics.
 
 The runtime may also define ``start(sim)`` (a new run, before the first evaluation),
-``started(sim)`` (after it), ``restarted(sim)`` (a run continued from a snapshot), ``wrap()``
+``started(sim)`` (after it), ``restarted(sim)`` (a run continued from a snapshot),
+``check_health(sim, glob)`` (at each .ev row, raising SimulationError), ``wrap()``
 (map its own positions into the periodic box, with the gas at every evaluation) and
 ``drift(sim, dt)``, which may take over the drift x += dt v of the steppers (returning True
 when it has drifted the gas: the sinks, whose gravity is substepped inside it).
@@ -36,8 +41,10 @@ from importlib import import_module
 from typing import Callable, Optional
 
 #: One line per self-declaring physics: the module holding its ``DECLARATION``.  The order is
-#: that of the config sections, the particle fields and the .ev columns.
+#: that of the particle fields, the .ev columns and the config sections (of those in the same
+#: place).
 DECLARATION_MODULES = (
+    "starsph.mhd.declaration",
     "starsph.sinks.declaration",
     "starsph.radiation.declaration",
 )
@@ -59,6 +66,8 @@ class PhysicsDeclaration:
     section: object                             # pydantic model of the section (``enabled``),
                                                 # or "module:name" of it, imported on first use
     description: str                            # the section's comment in the YAML
+    section_after: Optional[str] = None         # the section it follows (None: after all
+                                                # the sections every run has)
     fields: tuple = ()                          # starsph.fields.Field, feature == name
     params: Optional[Callable] = None           # (cfg, units) -> code-unit parameters
     check_run: Optional[Callable] = None        # (run config) -> None, raises ValueError
@@ -73,6 +82,7 @@ class PhysicsDeclaration:
     ev_columns: tuple = ()                      # filled by runtime.ev_row(sim)
     energy_columns: tuple = ()                  # of ev_columns: part of etot
     budget_columns: tuple = ()                  # of ev_columns: booked into ebudget
+    ev_every_run: bool = False                  # ev_columns are in every run's .ev layout
 
     def section_model(self) -> type:
         """The section's model (imported here when ``section`` names it, so that reading the

@@ -102,8 +102,8 @@ def test_declarations_load_in_any_order_and_the_field_registry_loads_no_solver()
 
 
 def test_sinks_come_from_their_declaration():
-    """Sinks are a registered declaration (the first, so their section stays right after
-    gravity, before radiation's): the ``sinks:`` section is the model beside them, not one of
+    """Sinks are a registered declaration (the first after MHD's, so their section stays right
+    after gravity, before radiation's): the ``sinks:`` section is the model beside them, not one of
     the sections every run has; phys.sinks holds their code-unit parameters (None without
     sinks), with r_acc the configured 60 au in the cloud's parsec unit and r_crit = 2 r_acc
     (the default); a run with sinks gets their stage just before the timestep and their
@@ -117,14 +117,14 @@ def test_sinks_come_from_their_declaration():
     from starsph.problems import problem_module
     from starsph.sinks.config import SinkParams, SinksConfig
 
-    assert DECLARATION_MODULES.index("starsph.sinks.declaration") == 0
-    assert [d.name for d in declarations()][:2] == ["sinks", "radiation"]
+    assert DECLARATION_MODULES.index("starsph.sinks.declaration") == 1
+    assert [d.name for d in declarations()][:3] == ["mhd", "sinks", "radiation"]
     sections = list(schema.RunConfig.model_fields)
     assert sections[sections.index("gravity") + 1:] == ["sinks", "radiation"]
     assert "sinks" not in schema._RunSections.model_fields
     assert schema.RunConfig.model_fields["sinks"].annotation is SinksConfig
     import starsph.fields as fields
-    assert not declarations()[0].fields and "sinks" not in fields.FEATURES   # no particle field
+    assert not declarations()[1].fields and "sinks" not in fields.FEATURES   # no particle field
 
     cfg = schema.default_config("cloud")
     phys = Physics.from_config(cfg)
@@ -139,7 +139,7 @@ def test_sinks_come_from_their_declaration():
     names = [s.name for s in sim.stages.list]
     assert names[-2:] == ["sinks", "timestep"] and sim.stages["sinks"] is sim.sinks
     assert [c.name for c in sim.timestep.constraints] == ["Courant/force", "sink", "dt_max"]
-    assert sim.declared[0] is sim.sinks and sim.state.sinks.n == 0
+    assert sim.declared == [sim.mhd, sim.sinks] and sim.state.sinks.n == 0
 
     cfg.sinks.enabled = False
     phys = Physics.from_config(cfg)
@@ -165,4 +165,113 @@ def test_a_run_without_sinks_refuses_a_state_with_sinks():
     state.sinks = SinkSet()
     state.sinks.append([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 1e-3, 1e-3)
     with pytest.raises(SimulationError, match="sinks.enabled is false"):
+        Simulation(state, phys)
+
+
+#: The /particles layout (registry order) of snapshots written before MHD declared itself:
+#: the core fields, then the mhd feature's, then radiation's.
+LAYOUT = ["iorig", "itype", "xyz", "vxyz", "m", "h", "u", "alpha", "axyz", "dudt", "rho",
+          "omega", "pressure", "cs", "divv", "curlvxyz", "poten", "zeta", "temperature", "ibin",
+          "tick0", "tick1", "dt", "Bevol", "psi", "dBevoldt", "dpsidt", "Bxyz", "divB",
+          "curlBxyz", "xi", "radiation_temperature", "kappa", "lambda"]
+
+
+def _orszag_tang(**changes):
+    from starsph.integrate import Simulation
+    from starsph.physics import Physics
+    from starsph.problems import problem_module
+
+    cfg = schema.default_config("orszag_tang")
+    cfg.problem.resolution = 16
+    for key, value in changes.items():
+        section, name = key.split(".")
+        setattr(getattr(cfg, section), name, value)
+    cfg = schema.RunConfig.model_validate(cfg.model_dump())
+    phys = Physics.from_config(cfg)
+    return Simulation(problem_module("orszag_tang").initial_conditions(cfg, phys), phys)
+
+
+def test_mhd_comes_from_its_declaration():
+    """MHD is the first registered declaration, with its section anchored after output: (so
+    the YAML keeps output, mhd, gravity, sinks, radiation); its seven fields sit in the
+    registry where the snapshots have always had them; phys.mhd holds its code-unit
+    parameters (the slots of the force loop's parameter array); an MHD run gets B after the
+    EOS, the Borve net force after the forces (and the external field's induction term before
+    it when there is one), the pairs B/rho and psi/c_h after v and u, and its four .ev columns
+    where every run has them, with etot summed in column order: ekin + etherm + emag + epsi +
+    epot, bit for bit."""
+    import numpy as np
+
+    import starsph.fields as fields
+    from starsph.driver import EV_COLUMNS, ev_columns
+    from starsph.forces.force_loop import MHD_OVERCLEAN, MHD_SIGMA
+    from starsph.mhd import MHDConfig, MHDParams
+    from starsph.physics_registry import DECLARATION_MODULES, declarations
+
+    assert DECLARATION_MODULES[0] == "starsph.mhd.declaration"
+    assert declarations()[0].name == "mhd"
+    sections = list(schema.RunConfig.model_fields)
+    assert sections[sections.index("output"):] == ["output", "mhd", "gravity", "sinks",
+                                                    "radiation"]
+    assert "mhd" not in schema._RunSections.model_fields
+    assert schema.RunConfig.model_fields["mhd"].annotation is MHDConfig
+    assert [f.name for f in fields.PARTICLE_FIELDS] == LAYOUT
+    assert {f.feature for f in declarations()[0].fields} == {"mhd"}
+
+    sim = _orszag_tang()
+    phys = sim.phys
+    assert isinstance(phys.mhd, MHDParams) and sim.state.header["mhd"] is True
+    assert phys.mhd.par[MHD_SIGMA] == 1.0 and phys.mhd.par[MHD_OVERCLEAN] == 1.0
+    names = [s.name for s in sim.stages.list]
+    assert names == ["order", "density", "eos", "field", "switch", "gravity", "forces",
+                     "borve_momentum", "timestep"]
+    assert [(q.var, q.rate) for q in sim.evolved.pairs] == [
+        ("vxyz", "axyz"), ("u", "dudt"), ("Bevol", "dBevoldt"), ("psi", "dpsidt")]
+    assert ev_columns(phys) == EV_COLUMNS and {"emag", "epsi", "hdivbbmax",
+                                               "hdivbbave"} <= set(EV_COLUMNS)
+    sim.initialise()
+    glob = sim.globals()
+    assert glob["emag"] > 0 and glob["hdivbbave"] > 0
+    assert glob["etot"] == (glob["ekin"] + glob["etherm"] + glob["emag"] + glob["epsi"]
+                            + glob["epot"])
+
+    sim = _orszag_tang(**{"mhd.external_field": {"direction": (0, 0, 1), "strength": 0.1}})
+    names = [s.name for s in sim.stages.list]
+    assert names[names.index("forces"):] == ["forces", "external_field", "borve_momentum",
+                                             "timestep"]
+    assert np.array_equal(sim.mhd.B_ext[:, 0], [0.0, 0.0, 0.1])
+
+
+def test_a_run_without_mhd_carries_none_of_it():
+    """With mhd.enabled false (the cloud at mu = infinity) phys.mhd is None, the particles
+    have no field of the mhd feature, no MHD stage runs, only v is evolved (u follows rho), and
+    the .ev row still has MHD's columns, as zeros; a state with magnetic arrays is refused,
+    naming the key; the header says mhd False and has none of MHD's entries."""
+    from starsph.integrate import Simulation, SimulationError
+    from starsph.physics import Physics
+    from starsph.problems import problem_module
+
+    cfg = schema.default_config("cloud")
+    cfg.problem.n = 500
+    cfg.problem.turbulence = None
+    cfg.problem.mass_to_flux = None
+    cfg.mhd.enabled = False
+    phys = Physics.from_config(cfg)
+    assert phys.mhd is None
+    assert phys.header()["mhd"] is False and "alphaB" not in phys.header()
+    state = problem_module("cloud").initial_conditions(cfg, phys)
+    sim = Simulation(state, phys)
+    p = sim.state.particles
+    assert "mhd" not in p.features and not hasattr(p, "Bevol") and not hasattr(p, "Bxyz")
+    assert sim.mhd is None and sim.declared == [sim.sinks]
+    names = [s.name for s in sim.stages.list]
+    assert not {"field", "external_field", "borve_momentum", "borve_work"} & set(names)
+    assert [(q.var, q.rate) for q in sim.evolved.pairs] == [("vxyz", "axyz")]
+    sim.initialise()
+    glob = sim.globals()
+    assert [glob[c] for c in ("emag", "epsi", "hdivbbmax", "hdivbbave")] == [0.0] * 4
+
+    state = problem_module("cloud").initial_conditions(cfg, phys)
+    state.particles.add_feature("mhd")
+    with pytest.raises(SimulationError, match="mhd.enabled: true"):
         Simulation(state, phys)

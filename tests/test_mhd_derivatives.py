@@ -15,7 +15,8 @@ from starsph.integrate import Simulation
 from starsph.kernels import KERNELS
 from starsph.kernels.shapes import kernel_fourier
 from starsph.particles import ParticleSet
-from starsph.physics import TENSILE_MODES, Physics
+from starsph.mhd import TENSILE_MODES, MHDParams
+from starsph.physics import Physics
 from starsph.state import Box, SimState
 
 K = 2 * np.pi
@@ -29,10 +30,11 @@ def lattice_state(kernel="cubic", ncell=NCELL, **phys_kwargs):
     xyz = lattice("close_packed", (0,) * 3, (1,) * 3, (ncell,) * 3)
     n = xyz.shape[1]
     kwargs = dict(kernel=kernel, hfact=info.hfact, gamma=GAMMA, alpha_init=0.0, alpha_min=0.0,
-                  alpha_max=0.0, switch=False, alpha_u=0.0, mhd=True, alpha_B=0.0,
-                  tensile=TENSILE_MODES["none"], clean_sigma=0.0)
-    kwargs.update(phys_kwargs)
-    phys = Physics(**kwargs)
+                  alpha_max=0.0, switch=False, alpha_u=0.0)
+    mhd = dict(alpha_B=0.0, tensile=TENSILE_MODES["none"], clean_sigma=0.0)
+    for key, value in phys_kwargs.items():
+        (mhd if key in MHDParams.__dataclass_fields__ else kwargs)[key] = value
+    phys = Physics(**kwargs).replace(mhd=MHDParams(**mhd))
     p = ParticleSet.from_arrays(xyz, 1.0 / n, info.hfact * n ** (-1 / 3), features=("mhd",))
     p.u[:] = 1.0 / (GAMMA - 1.0)
     sim = Simulation(SimState(p, box=Box((0,) * 3, (1,) * 3)), phys)
@@ -266,7 +268,7 @@ def test_momentum_conserved(tensile):
     total = np.sum(p.m * p.axyz, axis=1)
     assert np.abs(total).max() < 1e-13 * np.sum(p.m * np.abs(p.axyz))
     if tensile == "always":
-        borve = sim.stages["forces"].borve
+        borve = sim.mhd.borve
         net = np.abs(np.sum(p.m * borve, axis=1)).max()
         assert net > 1e-3 * np.sum(p.m * np.abs(borve))        # what was removed was there
 

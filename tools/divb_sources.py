@@ -68,7 +68,7 @@ def fitted_divergence(x, F, h, idx, box_side=None, order=1, tree=None):
 
 
 def _field_rates(path, compression=None, **changes):
-    """dB/dt (N, 3) in iorig order from the engine with the physics ``changes``, and the
+    """dB/dt (N, 3) in iorig order from the engine with the MHD parameter ``changes``, and the
     particles (also in iorig order) of that evaluation."""
     from starsph.config import restart_config
     from starsph.integrate import Simulation
@@ -79,7 +79,7 @@ def _field_rates(path, compression=None, **changes):
     phys = Physics.from_config(cfg)
     if compression is not None:
         changes["clean_compression"] = compression
-    sim = Simulation(state, dataclasses.replace(phys, **changes))
+    sim = Simulation(state, phys.replace(mhd=dataclasses.replace(phys.mhd, **changes)))
     sim.derivatives(0.0)
     p = state.particles
     o = np.argsort(p.iorig)

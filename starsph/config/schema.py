@@ -29,7 +29,6 @@ PROBLEM_SPECS = problem_specs()
 PROBLEM_CLASSES = {name: spec.model for name, spec in PROBLEM_SPECS.items()}
 PERIODIC_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.periodic)
 GRAVITY_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.gravity)
-MHD_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.mhd)
 PROBLEMS = tuple(PROBLEM_CLASSES)
 Problem = Union[tuple(PROBLEM_CLASSES.values())]
 globals().update({model.__name__: model for model in PROBLEM_CLASSES.values()})
@@ -202,52 +201,6 @@ class NumericsConfig(_Model):
         "to 4e-3 to 1.9e-2; 1000-particle clouds with sinks reach 2e-2 to 7e-2"))
 
 
-class ResistivityConfig(_Model):
-    alpha_B: float = Field(1.0, ge=0, description=(
-        "Artificial resistivity coefficient, signal speed |v_ab x r_ab| (Price et al. 2018)"))
-
-
-class CleaningConfig(_Model):
-    enabled: bool = Field(True, description=(
-        "Constrained hyperbolic/parabolic div B cleaning (Tricco, Price & Bate 2016)"))
-    sigma: float = Field(1.0, ge=0, description=(
-        "Parabolic decay: tau = h/(sigma c_h); sigma * time.C_cour must be <= 1"))
-    overclean: float = Field(1.0, ge=1, description="Cleaning speed c_h in units of the fast speed")
-    compression: float = Field(2.0, ge=0, description=(
-        "Adds this times h max(0, -div v) to c_h, so that cleaning outruns compression, which "
-        "amplifies div B (the infall onto sinks); 0 = the fast speed alone"))
-
-
-class MHDConfig(_Model):
-    enabled: bool = Field(False, description="Evolve the magnetic field (SPMHD, B/rho)")
-    resistivity: ResistivityConfig = Field(default_factory=ResistivityConfig,
-                                           description="Artificial resistivity")
-    cleaning: CleaningConfig = Field(default_factory=CleaningConfig,
-                                     description="Divergence cleaning")
-    tensile_correction: Literal["beta_ramp", "always", "none"] = Field("beta_ramp", description=(
-        "Borve et al. (2001) correction: beta_ramp = full below plasma beta 2, off above 10 "
-        "(Phantom's choice); always; none"))
-    external_field: Optional[UniformField] = Field(None, description=(
-        "Uniform external field added to B everywhere (periodic boxes); null = none"))
-    max_mean_hdivb: float = Field(1.0, gt=0, description=(
-        "Stop the run when the mean h|div B|/|B| exceeds this (the field is then noise)"))
-
-    @model_validator(mode="after")
-    def _needs_enabled(self):
-        if self.external_field is not None and self.external_field.beta is not None:
-            raise ValueError("mhd.external_field needs a strength (e.g. '10 uG'): a plasma beta "
-                             "has no single gas pressure to refer to")
-        if self.enabled:
-            return self
-        default = MHDConfig.model_construct().model_dump()
-        changed = _changed_keys(self.model_dump(), default, "mhd")
-        changed = [k for k in changed if k != "mhd.enabled"]
-        if changed:
-            raise ValueError(f"{changed[0]} differs from its default but mhd.enabled is false: "
-                             "set mhd.enabled: true or remove the MHD options")
-        return self
-
-
 class GravityConfig(_Model):
     enabled: bool = Field(False, description=(
         "Self-gravity: tree walk with kernel-softened forces and the grad-softening term "
@@ -280,8 +233,11 @@ class _RunSections(_Model):
     time: TimeConfig = Field(default_factory=TimeConfig, description="Time integration and output times")
     numerics: NumericsConfig = Field(default_factory=NumericsConfig, description="Numerical parameters")
     output: OutputConfig = Field(default_factory=OutputConfig, description="Diagnostics output")
-    mhd: MHDConfig = Field(default_factory=MHDConfig, description="Magnetic fields (SPMHD)")
     gravity: GravityConfig = Field(default_factory=GravityConfig, description="Self-gravity")
+
+
+class _Run(_Model):
+    """What a run's configuration computes and checks across its sections."""
 
     def _warm_branch(self):
         """(T, rho_w) of the warm branch that puts a cloud's medium in pressure equilibrium:
@@ -311,24 +267,14 @@ class _RunSections(_Model):
 
     @model_validator(mode="after")
     def _consistent(self):
-        mhd = self.mhd
         if self.eos.type == "barotropic":
             self.barotropic_table()                                 # errors name the key
-        if mhd.enabled and mhd.cleaning.sigma * self.time.C_cour > 1.0:
-            raise ValueError(
-                f"mhd.cleaning.sigma ({mhd.cleaning.sigma}) times time.C_cour ({self.time.C_cour}) "
-                "exceeds 1: the explicit parabolic decay of psi would oscillate; lower sigma")
-        if self.problem.type in MHD_PROBLEMS and not mhd.enabled:
-            raise ValueError(f"problem {self.problem.type!r} is magnetised: set mhd.enabled: true")
         if self.problem.type in GRAVITY_PROBLEMS and not self.gravity.enabled:
             raise ValueError(f"problem {self.problem.type!r} is self-gravitating: set "
                              "gravity.enabled: true")
         if self.gravity.enabled and self.problem.type in PERIODIC_PROBLEMS:
             raise ValueError(f"gravity.enabled: problem {self.problem.type!r} is a periodic box, "
                              "and self-gravity has open boundaries only (no periodic gravity yet)")
-        if getattr(self.problem, "field", None) is not None and not mhd.enabled:
-            raise ValueError("problem.field is set but mhd.enabled is false: set "
-                             "mhd.enabled: true or remove problem.field")
         check = PROBLEM_SPECS[self.problem.type].check
         if check is not None:
             check(self)
@@ -338,14 +284,34 @@ class _RunSections(_Model):
         return self
 
 
-# The sections of the self-declaring physics (starsph.physics_registry), after the others:
-# sinks, then radiation.
+def _sections() -> dict:
+    """The sections of RunConfig in order: every run's, with each declared physics' section
+    (starsph.physics_registry) right after the section its ``section_after`` names (after
+    those placed there before it), or else at the end, in registration order; this gives
+    output, mhd, gravity, sinks, radiation."""
+    sections = {name: (info.annotation, info) for name, info in _RunSections.model_fields.items()}
+    order, placed = list(sections), {}
+    for decl in declarations():
+        model = decl.section_model()
+        sections[decl.name] = (model, Field(default_factory=model, description=decl.description))
+        anchor = decl.section_after
+        if anchor is None:
+            order.append(decl.name)
+            continue
+        if anchor not in order:
+            raise ValueError(f"physics {decl.name!r} puts its section after {anchor!r}, which "
+                             f"is no section of the run: {', '.join(order)}")
+        i = order.index(anchor) + 1
+        while i < len(order) and placed.get(order[i]) == anchor:
+            i += 1
+        order.insert(i, decl.name)
+        placed[decl.name] = anchor
+    return {name: sections[name] for name in order}
+
+
 RunConfig = create_model(
-    "RunConfig", __base__=_RunSections, __module__=__name__,
-    __doc__="A complete run: problem, units and numerics.",
-    **{decl.name: (decl.section_model(), Field(default_factory=decl.section_model(),
-                                               description=decl.description))
-       for decl in declarations()})
+    "RunConfig", __base__=_Run, __module__=__name__,
+    __doc__="A complete run: problem, units and numerics.", **_sections())
 
 
 # Non-problem overrides of a good default run, per problem, and the named set-ups: a

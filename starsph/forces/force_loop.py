@@ -16,7 +16,7 @@ the last term being the Borve et al. (2001) tensile-instability correction, appl
 plasma beta < 2, ramped to zero between beta = 2 and 10 (as in Phantom), or always/never.  It
 is not a pair force, so it does not conserve momentum (Price 2012 section 4.3.3): its net
 sum_a m_a f_a is removed by the caller as one uniform acceleration (see
-``Simulation._remove_net_borve_force``);
+:class:`starsph.mhd.stages.BorveMomentum`);
   d(B/rho)_a/dt = -o_a sum_b m_b v_ab (B_a.rhat) F_ab(h_a)
                   - sum_b m_b [psi_a o_a F_ab(h_a) + psi_b o_b F_ab(h_b)] rhat_ab
                   + sum_b m_b (alpha_B v_sig,B / 2) (B_a - B_b) Fbar_ab,

@@ -1,4 +1,4 @@
-"""Diagnostics of a run: the .ev quantities, the energy budget's drift, div B errors and the
+"""Diagnostics of a run: the .ev columns and quantities, the energy budget's drift and the
 health checks that stop a run which has gone wrong (Phantom's .ev columns; Price et al. 2018,
 PASA 35, e031)."""
 from __future__ import annotations
@@ -7,9 +7,36 @@ import math
 
 import numpy as np
 
-from ..physics_registry import enabled
+from ..physics_registry import declarations, enabled
 from .energy import specific_energy
 from .errors import SimulationError
+
+#: The .ev columns every run writes (Phantom's evwrite layout), the declared physics'
+#: ``ev_every_run`` columns (MHD's emag, epsi, hdivbbmax, hdivbbave) among them, written as
+#: zeros by runs without that physics.
+EV_COLUMNS = ["time", "ekin", "etherm", "emag", "epsi", "epot", "etot", "totmom", "angtot",
+              "rhomax", "rhoave", "dt", "rmsmach", "vrms", "xcom", "ycom", "zcom", "alphamax",
+              "px", "py", "pz", "Lx", "Ly", "Lz", "hdivbbmax", "hdivbbave", "nsink", "msink",
+              "eaccreted", "edissip", "ebudget"]
+
+
+def ev_columns(phys) -> list[str]:
+    """The .ev columns of a run with physics ``phys``: :data:`EV_COLUMNS`, then those of the
+    declared physics it has that not every run writes (:mod:`starsph.physics_registry`; so
+    the .ev files of other runs, and their restarts, keep their columns)."""
+    missing = [c for decl in declarations() if decl.ev_every_run for c in decl.ev_columns
+               if c not in EV_COLUMNS]
+    if missing:
+        raise ValueError(f".ev columns {missing} are declared ev_every_run but are not in "
+                         "EV_COLUMNS: add them there, or drop ev_every_run")
+    return EV_COLUMNS + [c for decl in enabled(phys) if not decl.ev_every_run
+                         for c in decl.ev_columns]
+
+
+def _declared_energies(phys) -> list[str]:
+    """The declared physics' energy columns of a run, in .ev column order."""
+    energy = {c for decl in enabled(phys) for c in decl.energy_columns}
+    return [c for c in ev_columns(phys) if c in energy]
 
 
 def globals_of(sim) -> dict:
@@ -23,10 +50,12 @@ def globals_of(sim) -> dict:
     the Borve term; zero when u is evolved, which keeps that heat); their sum is
     ``ebudget``.  A declared physics (:mod:`starsph.physics_registry`) adds its columns, of
     which its ``energy_columns`` are part of ``etot`` and its ``budget_columns`` booked into
-    ``ebudget``: with radiation, ``erad`` = sum m xi (the radiation energy) is part of
-    ``etot``, ``eboundary`` (booked) is the energy that boundary particles held at a T_amb^4
-    have taken from the rest, and the last implicit update's Picard iterations, total Krylov
-    iterations and final Krylov residual are ``radpicard``, ``radkrylov``, ``radresid``."""
+    ``ebudget``, summed in .ev column order: with MHD, ``emag`` and ``epsi`` (and the div B
+    measures ``hdivbbmax``, ``hdivbbave``; zeros without MHD); with radiation, ``erad`` =
+    sum m xi (the radiation energy) is part of ``etot``, ``eboundary`` (booked) is the energy
+    that boundary particles held at a T_amb^4 have taken from the rest, and the last implicit
+    update's Picard iterations, total Krylov iterations and final Krylov residual are
+    ``radpicard``, ``radkrylov``, ``radresid``."""
     p = sim.state.particles
     m = p.m
     ekin = 0.5 * float(np.sum(m * np.sum(p.vxyz**2, axis=0)))
@@ -48,33 +77,29 @@ def globals_of(sim) -> dict:
     com = com / (mtot + msink)
     vrms = math.sqrt(2.0 * (ekin_gas if nsink else ekin) / mtot)
     cs_mean = float(np.sum(m * p.cs)) / mtot
-    emag = epsi = hdivbb_max = hdivbb_ave = 0.0
-    if sim.phys.mhd:
-        B = p.Bevol * p.rho + sim.B_ext
-        b2 = np.sum(B**2, axis=0)
-        emag = 0.5 * float(np.sum(m * b2 / p.rho))
-        epsi = 0.5 * float(np.sum(m * p.psi**2 / p.rho))       # TPB16 eq. 13
-        hdivbb_max, hdivbb_ave = hdivb_over_b(p)
     epot = 0.5 * float(np.dot(m, p.poten)) if sim.phys.gravity else 0.0
     if sinks is not None:            # poten holds the sinks' potential once, not halved
         epot += -0.5 * float(np.dot(m, sim.sinks.phi_from_sinks)) + sim.sinks.epot_sinks
-    declared, energy, booked = {}, [], []       # the declared physics' columns
+    declared = {c: 0.0 for decl in declarations() if decl.ev_every_run
+                for c in decl.ev_columns}       # the declared physics' columns
+    booked = []
     for decl in enabled(sim.phys):
         runtime = getattr(sim, decl.name, None)
         if decl.ev_columns and runtime is not None:
             declared.update(runtime.ev_row(sim))
-            energy += decl.energy_columns
             booked += decl.budget_columns
-    etot = ekin + etherm + emag + epsi + epot
-    for col in energy:
-        etot += declared[col]
+    energies = {"ekin": ekin, "etherm": etherm, "epot": epot,
+                **{c: declared[c] for c in _declared_energies(sim.phys)}}
+    etot = 0.0
+    for col in ev_columns(sim.phys):            # in .ev column order
+        if col in energies:
+            etot += energies[col]
     hdr = sim.state.header
     eacc, ediss = float(hdr.get("e_accreted", 0.0)), float(hdr.get("e_dissipated", 0.0))
     ebudget = etot + eacc + ediss
     for col in booked:
         ebudget += declared[col]
-    return {"time": sim.state.time, "ekin": ekin, "etherm": etherm, "emag": emag,
-            "epsi": epsi, "epot": epot, "etot": etot,
+    return {"time": sim.state.time, "ekin": ekin, "etherm": etherm, "epot": epot, "etot": etot,
             "eaccreted": eacc, "edissip": ediss, "ebudget": ebudget,
             "totmom": float(np.linalg.norm(mom)),
             "angtot": float(np.linalg.norm(ang)), "rhomax": float(p.rho.max()),
@@ -82,43 +107,27 @@ def globals_of(sim) -> dict:
             "rmsmach": vrms / cs_mean if cs_mean > 0 else 0.0, "vrms": vrms,
             "xcom": com[0], "ycom": com[1], "zcom": com[2], "alphamax": float(p.alpha.max()),
             "px": mom[0], "py": mom[1], "pz": mom[2], "Lx": ang[0], "Ly": ang[1], "Lz": ang[2],
-            "hdivbbmax": hdivbb_max, "hdivbbave": hdivbb_ave, "nsink": nsink,
-            "msink": msink, **declared}
+            "nsink": nsink, "msink": msink, **declared}
 
 def energy_error(sim, glob: dict) -> float:
     """|E_budget - E_budget(0)| / scale for the values of :func:`globals_of`.
 
     E_budget = ``ebudget``; the scale is the largest max(|E_pot|, E_kin + E_mag + E_psi
-    (+ E_th when u is evolved)) of any row so far (a collapse's |E_pot| grows; u(rho) of
+    (the declared physics' energies, with radiation's E_rad) + E_th when u is evolved) of any
+    row so far (a collapse's |E_pot| grows; u(rho) of
     P(rho) gas has an arbitrary zero, so it is no scale).  The reference and the scale are
     header entries (``ebudget0``, ``escale``), so a restart goes on checking against the
     run's start."""
     hdr = sim.state.header
-    kinetic = glob["ekin"] + glob["emag"] + glob["epsi"]
-    for decl in enabled(sim.phys):              # the declared physics' energies (erad)
-        for col in decl.energy_columns:
-            kinetic += glob.get(col, 0.0)
+    kinetic = glob["ekin"]
+    for col in _declared_energies(sim.phys):    # emag, epsi, erad
+        kinetic += glob[col]
     scale = max(abs(glob["epot"]), kinetic + (glob["etherm"] if sim.phys.evolve_u else 0.0))
     if "ebudget0" not in hdr:
         hdr["ebudget0"] = glob["ebudget"]
     hdr["escale"] = max(float(hdr.get("escale", 0.0)), scale)
     return abs(glob["ebudget"] - hdr["ebudget0"]) / hdr["escale"] if hdr["escale"] > 0 \
         else 0.0
-
-def hdivb_over_b(p) -> tuple[float, float]:
-    """Max and field-weighted mean of h|div B|/|B| (Price et al. 2018 section 2.10).
-
-    The mean is sum h|div B| / sum |B|, i.e. each particle's ratio weighted by its |B|,
-    so that field-free gas (e.g. around a current loop), whose ratio is meaningless, does
-    not dominate; the maximum is over particles with |B| > 1e-4 of the rms field.
-    """
-    bmag = np.sqrt(np.sum(p.Bxyz**2, axis=0))
-    total = float(np.sum(bmag))
-    if total == 0.0:
-        return 0.0, 0.0
-    herr = p.h * np.abs(p.divB)
-    ok = bmag > 1e-4 * math.sqrt(float(np.mean(bmag**2)))
-    return float(np.max(herr[ok] / bmag[ok])), float(np.sum(herr) / total)
 
 def check_particles(state) -> None:
     """Stop on a particle state no physics allows, whatever the EOS: a non-finite
@@ -151,8 +160,8 @@ def check_particles(state) -> None:
                           "time.C_cour / time.C_force or check the initial conditions")
 
 def check_health(sim, glob: dict) -> None:
-    """Stop a run whose particles, energy or div B error have gone wrong (values from
-    :func:`globals_of`)."""
+    """Stop a run whose particles or energy have gone wrong, or that a declared physics'
+    ``check_health`` stops (MHD: its div B error; values from :func:`globals_of`)."""
     check_particles(sim.state)
     if not all(math.isfinite(v) for v in glob.values()):
         bad = [k for k, v in glob.items() if not math.isfinite(v)]
@@ -167,8 +176,6 @@ def check_health(sim, glob: dict) -> None:
             f"{sim.phys.max_energy_error:g}: the integration has gone wrong (lower "
             "time.C_cour / time.C_force) or the limit is tighter than the timestepping "
             "achieves")
-    if glob["hdivbbave"] > sim.phys.max_mean_hdivb:
-        raise SimulationError(
-            f"mean h|div B|/|B| = {glob['hdivbbave']:.3g} at t = {sim.state.time:.6g} exceeds "
-            f"mhd.max_mean_hdivb = {sim.phys.max_mean_hdivb:g}: the field is dominated by "
-            "divergence errors (raise mhd.cleaning.overclean or the resolution)")
+    for runtime in sim.declared:                # the declared physics' own checks (div B)
+        if hasattr(runtime, "check_health"):
+            runtime.check_health(sim, glob)

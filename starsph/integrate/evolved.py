@@ -31,13 +31,11 @@ ALL = slice(None)
 
 
 def evolved_pairs(phys) -> tuple[Pair, ...]:
-    """v/a always (first: the drift reads it), u/dudt when u is evolved, B/rho and psi/c_h
-    with MHD (Price 2012; Tricco, Price & Bate 2016)."""
+    """v/a always (first: the drift reads it), u/dudt when u is evolved, then the declared
+    physics' pairs (with MHD B/rho and psi/c_h, :mod:`starsph.mhd.declaration`)."""
     pairs = [VELOCITY]
     if phys.evolve_u:
         pairs.append(Pair("u", "dudt"))
-    if phys.mhd:
-        pairs += [Pair("Bevol", "dBevoldt"), Pair("psi", "dpsidt")]
     for decl in enabled(phys):                  # the declared physics' pairs
         if decl.evolved is not None:
             pairs += decl.evolved(phys)

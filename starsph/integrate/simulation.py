@@ -6,17 +6,11 @@ switches, gravity, forces, ..., sinks, timestep).  The global leapfrog (:mod:`.g
 and the individual block steps (:mod:`.block_step`) advance the (variable, rate) pairs of
 :mod:`.evolved` with the dt of :mod:`.constraints`; :mod:`.diagnostics` gives the .ev
 quantities and the health checks.  The physics that declare themselves
-(:mod:`starsph.physics_registry`) are attached here: the sinks (:mod:`starsph.sinks.coupling`,
-``sim.sinks``, whose drift substeps their gravity, :mod:`starsph.sinks.drift`) and radiation.
-The state after a step (positions, velocities, u, h, alpha, B/rho, psi/c_h and the last
-derivatives) is all that the next step reads, so a run restarted from a snapshot continues
-bitwise as if it had never stopped.
-
-Magnetised initial conditions give the field B in ``Bxyz`` with ``Bevol`` zero; the first
-density evaluation turns it into B/rho, so B starts exactly as given.  A uniform external field
-B_ext (``mhd.external_field``) is added to it: the total field is B = rho Bevol + B_ext and
-Bevol = (B - B_ext)/rho obeys the induction equation with the -B_ext (div v)/rho term that
-B_ext's own compression brings (:class:`.stages.ExternalFieldInduction`).
+(:mod:`starsph.physics_registry`) are attached here: MHD (:mod:`starsph.mhd.stages`,
+``sim.mhd``), the sinks (:mod:`starsph.sinks.coupling`, ``sim.sinks``, whose drift substeps
+their gravity, :mod:`starsph.sinks.drift`) and radiation.  The state after a step (positions,
+velocities, u, h, alpha, B/rho, psi/c_h and the last derivatives) is all that the next step
+reads, so a run restarted from a snapshot continues bitwise as if it had never stopped.
 """
 from __future__ import annotations
 
@@ -62,18 +56,10 @@ class Simulation:
         for key, value in phys.header().items():      # kept where the state has them
             state.header.setdefault(key, value)
         p = state.particles
-        if phys.mhd and "mhd" not in p.features:
-            raise SimulationError("mhd.enabled is true but the particles carry no magnetic "
-                                  "field arrays (a hydro snapshot or initial condition)")
-        if "mhd" in p.features and not phys.mhd:
-            raise SimulationError("the particles carry a magnetic field but mhd.enabled is "
-                                  "false: set mhd.enabled: true")
         if phys.gravity and "gravity" not in p.features:
             p.add_feature("gravity")
         if phys.ieos == BAROTROPIC and "temperature" not in p.features:
             p.add_feature("temperature")
-        self.B_ext = np.asarray(phys.B_external, dtype=np.float64).reshape(3, 1)
-        self.has_B_ext = bool(np.any(self.B_ext))
         if state.step == 0 and state.time == 0.0 and not np.any(p.alpha):
             p.alpha[:] = phys.alpha_init
         self.evolved = Evolved(state, phys)
@@ -154,10 +140,6 @@ class Simulation:
     def initialise(self):
         """Derivatives at the initial time (skipped for a restart: they are in the snapshot)."""
         if self.state.dt_next == 0.0:
-            p = self.state.particles
-            if self.phys.mhd and not np.any(p.Bevol):
-                self.densities()
-                p.Bevol[:] = p.Bxyz / p.rho          # the initial conditions' own field
             self._each_declared("start")
             self.derivatives(0.0)
             self._each_declared("started")
@@ -192,9 +174,6 @@ class Simulation:
 
     def energy_error(self, glob: dict) -> float:
         return diagnostics.energy_error(self, glob)
-
-    def hdivb_over_b(self) -> tuple[float, float]:
-        return diagnostics.hdivb_over_b(self.state.particles)
 
     def check_particles(self) -> None:
         diagnostics.check_particles(self.state)

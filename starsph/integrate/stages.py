@@ -1,13 +1,14 @@
 """The derivative evaluation as an ordered list of stages, each owning its scratch arrays.
 
-order -> density -> EOS -> [B from B/rho] -> [switches] -> gravity -> forces -> [external-field
-induction] -> [Borve momentum] -> [dissipative heating] -> [sinks] -> timestep.  A stage is
+order -> density -> EOS -> [switches] -> gravity -> forces -> [dissipative heating] -> timestep,
+with the declared physics' stages in between: with MHD B from B/rho after the EOS, the
+external-field induction and the Borve net force after the forces and the Borve work after the
+dissipative heating (:mod:`starsph.mhd.stages`), the sinks just before the timestep.  A stage is
 called as ``stage(sim, ev)`` with the :class:`Evaluation` (arrays carried through the Morton
 reordering, each particle's step length); ``reorder`` and ``remove`` keep its per-particle
 arrays with the particles.  :func:`build_stages` picks the stages a run's physics needs; a
 physics that declares itself (:mod:`starsph.physics_registry`) inserts its stages after a named
-one, or just before one, through its declaration (the sinks' stage goes just before the
-timestep), and the steppers do not change.
+one, or just before one, through its declaration, and the steppers do not change.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from ..density import density_pass
 from ..eos import BAROTROPIC, eos_pass
 from ..eos.barotropic import barotropic_pass
 from ..forces import cullen_dehnen_update, force_pass
-from ..forces.force_loop import TENSILE_NONE, ForceParams, MHDArrays
+from ..forces.force_loop import ForceParams, MHDArrays
 from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
 from ..kernels.softening import softening_tables
 from ..physics_registry import BEFORE, enabled
@@ -167,18 +168,6 @@ class Eos(Stage):
             eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
 
 
-class TotalField(Stage):
-    """B = rho (B/rho) + B_ext: the evolved B/rho (Price 2012) and the uniform external
-    field (see the docstring of :mod:`.simulation`)."""
-
-    name = "field"
-
-    def __call__(self, sim, ev):
-        p = sim.state.particles
-        np.multiply(p.Bevol, p.rho, out=p.Bxyz)
-        p.Bxyz += sim.B_ext
-
-
 class ViscositySwitch(Stage):
     """The Cullen & Dehnen (2010) alpha, over each particle's own step."""
 
@@ -239,77 +228,25 @@ class Forces(Stage):
 
     name, phase = "forces", "force"
 
-    def __init__(self, phys, n, courant):
+    def __init__(self, phys, n, courant, field=None):
         self.courant = courant                   # constraints.CourantForce: receives dt
+        self.field = field                       # the MHD runtime (its force-loop arrays)
         self.par = ForceParams(phys.beta, phys.alpha_u if phys.evolve_u else 0.0,
                                phys.cond_signal, True, phys.c_cour, phys.c_force)
         self.ibin_neigh = np.zeros(n, np.int8)
-        self.borve = np.zeros((3, 0))            # Borve accelerations of the last evaluation
         self.no_zeta = np.zeros(0)
 
     def remove(self, keep, n):
         self.ibin_neigh = follow(self.ibin_neigh, keep, n)
 
-    def _mhd_arrays(self, p, phys):
-        """B, psi/c_h and the MHD outputs for the force loop (empty stand-ins without MHD)."""
-        if not phys.mhd:
-            return MHDArrays.off()
-        borve = np.zeros((3, 0))
-        if phys.tensile != TENSILE_NONE:
-            if self.borve.shape[1] != p.n:
-                self.borve = np.zeros((3, p.n))
-            borve = self.borve
-        return MHDArrays(True, phys.mhd_par, p.Bxyz, p.psi, p.dBevoldt, p.dpsidt, p.divB,
-                         p.curlBxyz, borve)
-
     def __call__(self, sim, ev):
         p, phys = sim.state.particles, sim.phys
         ibin = p.ibin if "individual" in p.features else np.zeros(p.n, np.int8)
+        field = MHDArrays.off() if self.field is None else self.field.force_arrays(p)
         force_pass(KernelArgs.of(phys.kinfo), self.par, sim.tree, Gas.from_particles(p),
-                   self._mhd_arrays(p, phys), phys.gravity,
+                   field, phys.gravity,
                    p.zeta if phys.gravity else self.no_zeta, sim.period, sim.active_mask(),
                    ibin, self.courant.dt, self.ibin_neigh)
-
-
-class ExternalFieldInduction(Stage):
-    """The external field's part of the induction equation for Bevol = (B - B_ext)/rho.
-
-    d(B/rho)/dt = (B.grad)v/rho (Price 2012 eq. 131 for the total B, which the force loop
-    uses) and d(1/rho)/dt = (div v)/rho give d(Bevol)/dt = (B.grad)v/rho - B_ext (div v)/rho;
-    div v is the density pass's SPH estimate, the same pair sum as the induction term.
-    Without it, gas compressed across B_ext would keep B = B_ext instead of B ~ rho."""
-
-    name = "external_field"
-
-    def __call__(self, sim, ev):
-        p, act = sim.state.particles, sim.active_mask()
-        p.dBevoldt[:, act] -= sim.B_ext * (p.divv[act] / p.rho[act])
-
-
-class BorveMomentum(Stage):
-    """Remove the net force of the Borve tensile correction as one uniform acceleration.
-
-    The correction -fhat_a B_a (div B)_a (Borve et al. 2001) is a source term, not a pair
-    force, so sum_a m_a f_a != 0 where the field varies: in the turbulent magnetised cloud
-    it drove the centre of mass (|sum m v|/sum m|v| = 1e-3 per 0.01 Myr, against 1e-6
-    without it).  Subtracting its mean over the evaluated particles, weighted by mass and,
-    under block steps, by the step length its kicks span, makes it push no net momentum
-    and leaves every relative acceleration, and so the tensile stabilisation, as it was:
-    the mean is 2 % of sum m|f| there, 0.4 % of the rms acceleration (``mean``)."""
-
-    name = "borve_momentum"
-
-    def __init__(self, forces: Forces):
-        self.forces = forces
-        self.mean = None
-
-    def __call__(self, sim, ev):
-        p, act, borve = sim.state.particles, sim.active_mask(), self.forces.borve
-        w = p.m[act]
-        if sim.active is not None:      # block steps: weighted by the step each kick spans
-            w = w * (p.tick1[act] - p.tick0[act]).astype(np.float64)
-        self.mean = np.sum(w * borve[:, act], axis=1) / np.sum(w)
-        p.axyz[:, act] -= self.mean[:, None]
 
 
 class DissipativeHeating(Stage):
@@ -321,24 +258,16 @@ class DissipativeHeating(Stage):
     the viscous and resistive heating (Price et al. 2018, eqs. 35-40 and the resistive
     term of section 2.10).  The first is the exact rate of the work integral u(rho),
     already in E through sum m u(rho); subtracting it leaves the heating that P(rho) gas
-    discards.  The Borve tensile correction (minus its net force) is not a pair force and
-    does work f_a . v_a on the gas (docs/physics.md: it conserves neither momentum nor
-    energy); that work is subtracted too.  The velocity kicks book the result into
+    discards (with MHD, the next stage takes out the work of the Borve term,
+    :class:`starsph.mhd.stages.BorveWork`).  The velocity kicks book the result into
     ``state.header['e_dissipated']`` with each particle's own step (:mod:`.evolved`); du/dt
     is a restart field, so the booking restarts bitwise."""
 
     name = "dissipation"
 
-    def __init__(self, forces: Forces, borve: BorveMomentum | None):
-        self.forces, self.borve = forces, borve
-
     def __call__(self, sim, ev):
         p, act = sim.state.particles, sim.active_mask()
         p.dudt[act] += p.pressure[act] / p.rho[act] * p.divv[act]
-        if self.borve is not None:
-            mean = self.borve.mean
-            p.dudt[act] -= np.sum((self.forces.borve[:, act] - mean[:, None])
-                                  * p.vxyz[:, act], axis=0)
 
 
 class TimestepStage(Stage):
@@ -359,21 +288,13 @@ def build_stages(sim) -> Stages:
     """The stages of ``sim.phys``, in evaluation order."""
     phys, n = sim.phys, sim.state.particles.n
     density = Density(n)
-    forces = Forces(phys, n, sim.timestep.by_name["Courant/force"])
+    forces = Forces(phys, n, sim.timestep.by_name["Courant/force"], sim.mhd)
     stages = [Order(), density, Eos(phys, sim.state)]
-    if phys.mhd:
-        stages.append(TotalField())
     if phys.switch:
         stages.append(ViscositySwitch(density))
     stages += [Gravity(phys) if phys.gravity else NoGravity(), forces]
-    if phys.mhd and sim.has_B_ext:
-        stages.append(ExternalFieldInduction())
-    borve = None
-    if phys.mhd and phys.tensile != TENSILE_NONE:
-        borve = BorveMomentum(forces)
-        stages.append(borve)
     if not phys.evolve_u:
-        stages.append(DissipativeHeating(forces, borve))
+        stages.append(DissipativeHeating())
     stages.append(TimestepStage(sim.timestep))
     for decl in enabled(phys):                  # the declared physics' stages
         for anchor, stage in (decl.stages(sim) if decl.stages is not None else ()):

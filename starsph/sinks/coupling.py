@@ -228,7 +228,7 @@ class SinkCoupling(Stage):
         p, phys = sim.state.particles, sim.phys
         B = psi = None
         if phys.mhd:
-            B = p.Bevol * p.rho + sim.B_ext
+            B = p.Bevol * p.rho + sim.mhd.B_ext
             psi = p.psi
         phi_gas = None
         if phys.gravity:
