@@ -103,10 +103,10 @@ def main() -> None:
     stages = [
         ("order", "tree/\nwrap into box,\nMorton sort,\nradix tree"),
         ("density", "density.py\nh-rho Newton,\nOmega, div v,\ncurl v, d(div v)/dt"),
-        ("EOS", "eos/\nP, c_s (barotropic: T);\nB = rho B/rho + B_ext"),
+        ("EOS", "eos/\nP, c_s (barotropic: T);\nmhd/: B = rho B/rho\n+ B_ext"),
         ("switches", "forces/switches.py\nCullen & Dehnen\nalpha"),
         ("gravity", "gravity/\nzeta, quadrupoles,\ntree walk:\na, phi"),
-        ("forces", "forces/force_loop.py\nhydro, AV, cond.,\nSPMHD, cleaning;\nBorve, heating"),
+        ("forces", "forces/force_loop.py\nhydro, AV, cond.,\nSPMHD, cleaning;\nmhd/: Borve; heating"),
         ("sinks", "sinks/coupling.py\nsink potential,\ndt near sinks"),
         ("timestep", "constraints.py\nCourant/force,\nsink, dt_max"),
     ]
