@@ -71,10 +71,13 @@ class BorveMomentum(Stage):
         self.mean = None
 
     def __call__(self, sim, ev):
-        p, act, borve = sim.state.particles, sim.active_mask(), self.mhd.borve
-        w = p.m[act]
-        if sim.active is not None:      # block steps: weighted by the step each kick spans
-            w = w * (p.tick1[act] - p.tick0[act]).astype(np.float64)
+        p, borve = sim.state.particles, self.mhd.borve
+        if sim.active is None:          # global steps: every particle, no masked copies
+            self.mean = np.sum(p.m * borve, axis=1) / np.sum(p.m)
+            p.axyz -= self.mean[:, None]
+            return
+        act = sim.active_mask()         # block steps: weighted by the step each kick spans
+        w = p.m[act] * (p.tick1[act] - p.tick0[act]).astype(np.float64)
         self.mean = np.sum(w * borve[:, act], axis=1) / np.sum(w)
         p.axyz[:, act] -= self.mean[:, None]
 
