@@ -36,6 +36,7 @@ CONFIG_MODULES = (
     "uniform_box_config",
     "rad_equilibration_config",
     "rad_diffusion_config",
+    "rad_shock_config",
 )
 
 
