@@ -150,12 +150,13 @@ def binned(d, values, edges):
 
 
 def shock_state(snap, cfg) -> dict:
-    """The front and the states either side of it: x_s (cm), where the binned inflow speed
-    first reaches u/2 from the wall (bins of the upstream lattice's cell side); the
-    downstream medians over 0.2 x_s < |x| < 0.7 x_s (away from the wall's own heating and
-    from the front); the pre-shock gas temperature T_pre, the median over the particles
-    within 2 to 6 upstream smoothing lengths ahead of x_s; the spike T_max, the largest binned
-    T_gas within 4 smoothing lengths of x_s."""
+    """The front and the states either side of it (cgs): x_s, where the binned inflow speed
+    first reaches u/2 from the wall (bins of half the lattice's cell side); the downstream
+    medians over 0.2 x_s < |x| < 0.7 x_s (away from the wall's own heating and from the
+    front); the foot of the front x_foot, where the binned density beyond x_s falls below
+    rho1 + 0.05 (rho2 - rho1), and there the pre-shock temperatures T_pre (gas) and T_pre_rad;
+    the spike T_max, the largest binned T_gas between the wall side of the front
+    (0.7 x_s) and x_foot."""
     q = cgs_parameters(cfg)
     pr = profiles(snap, cfg)
     g = geometry(cfg)
@@ -169,17 +170,30 @@ def shock_state(snap, cfg) -> dict:
     k = above[0]
     x_s = float(np.interp(0.5 * q["u"], [v[k - 1], v[k]], [mid[k - 1], mid[k]]))
     down = (pr["d"] > 0.2 * x_s) & (pr["d"] < 0.7 * x_s)
-    h_up = float(np.median(pr["h"][pr["d"] > x_s]))
-    ahead = (pr["d"] > x_s + 2.0 * h_up) & (pr["d"] < x_s + 6.0 * h_up)
-    near = np.abs(mid - x_s) < 4.0 * h_up
-    T_bins = binned(pr["d"], pr["T_gas"], edges)
-    return {"x_s": x_s, "rho2": float(np.median(pr["rho"][down])),
+    if not np.any(down):
+        raise ValueError(f"rad_shock: the front (x_s = {x_s:.3g} cm) has no downstream "
+                         f"particles yet at t = {snap.time:g}")
+    rho2 = float(np.median(pr["rho"][down]))
+    keep = np.isfinite(binned(pr["d"], pr["rho"], edges))
+    mid, rho_b = mid[keep], binned(pr["d"], pr["rho"], edges)[keep]
+    T_b = binned(pr["d"], pr["T_gas"], edges)[keep]
+    Tr_b = binned(pr["d"], pr["T_rad"], edges)[keep]
+    level = q["rho1"] + 0.05 * (rho2 - q["rho1"])
+    low = np.flatnonzero((mid > x_s) & (rho_b < level))
+    if low.size == 0:
+        raise ValueError(f"rad_shock: no upstream gas ahead of the front at t = {snap.time:g}")
+    f = low[0]
+    w = (rho_b[f - 1] - level) / (rho_b[f - 1] - rho_b[f])
+    x_foot = float(mid[f - 1] + w * (mid[f] - mid[f - 1]))
+    front = (mid > 0.7 * x_s) & (mid <= x_foot)
+    return {"x_s": x_s, "rho2": rho2,
             "P2": float(np.median(pr["P"][down])), "T2": float(np.median(pr["T_gas"][down])),
             "T2_rad": float(np.median(pr["T_rad"][down])),
-            "v2": float(np.median(pr["v_in"][down])),
-            "T_pre": float(np.median(pr["T_gas"][ahead])),
-            "T_pre_rad": float(np.median(pr["T_rad"][ahead])),
-            "T_max": float(np.nanmax(T_bins[near])), "h_up": h_up, "n_down": int(down.sum())}
+            "v2": float(np.median(pr["v_in"][down])), "x_foot": x_foot,
+            "T_pre": float(T_b[f - 1] + w * (T_b[f] - T_b[f - 1])),
+            "T_pre_rad": float(Tr_b[f - 1] + w * (Tr_b[f] - Tr_b[f - 1])),
+            "T_max": float(np.max(T_b[front])) if np.any(front) else float("nan"),
+            "n_down": int(down.sum())}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -211,7 +225,10 @@ def report(run_dir, cfg) -> list:
                   label=f"t = {snap.time * units.utime:.3g} s")
         ax_t.plot(mid, binned(pr["d"], pr["T_rad"], edges), "--", lw=1, color=colour)
         ax_r.plot(mid, binned(pr["d"], pr["rho"], edges), "-", lw=1, color=colour)
-    last = shock_state(snaps[-1], cfg)
+    try:
+        last = shock_state(snaps[-1], cfg)
+    except ValueError:                    # no front yet: the figure without its numbers
+        last = None
     ax_t.axhline(jump["T2"], color="k", ls=":", lw=1, label=f"RH T2 = {jump['T2']:.0f} K")
     if est["T_minus"] < jump["T2"]:
         ax_t.axhline(est["T_minus"], color="grey", ls="-.", lw=1,
@@ -225,10 +242,12 @@ def report(run_dir, cfg) -> list:
     ax_r.set_xlim(0.0, length)
     ax_r.legend(fontsize=7)
     kind = "subcritical" if est["T_minus"] < jump["T2"] else "supercritical"
-    ax_t.set_title(
-        f"radiating shock, u = {q['u'] / 1e5:g} km/s ({kind} by ZR), N = {snaps[-1].particles.n}: "
-        f"T_pre/T2 = {last['T_pre'] / last['T2']:.2f}, T2 = {last['T2']:.0f} K, "
-        f"T_max = {last['T_max']:.0f} K", fontsize=8)
+    title = (f"radiating shock, u = {q['u'] / 1e5:g} km/s ({kind} by ZR), "
+             f"N = {snaps[-1].particles.n}")
+    if last is not None:
+        title += (f": at the end T_pre/T2 = {last['T_pre'] / last['T2']:.2f}, "
+                  f"T2 = {last['T2']:.0f} K, rho2/rho1 = {last['rho2'] / q['rho1']:.2f}")
+    ax_t.set_title(title, fontsize=8)
     out = Path(run_dir) / f"{cfg.name}_profiles.png"
     fig.savefig(out, dpi=130)
     plt.close(fig)
