@@ -1,7 +1,7 @@
 """The radiating shock ``rad_shock`` (Ensman 1994, ApJ 424, 275; Whitehouse & Bate 2004,
 MNRAS 350, 1078): the subcritical (6 km/s) and supercritical (20 km/s,
 ``rad_shock_supercritical``) shocks through ``starsph.driver.run``, at a reduced resolution
-(24 close-packed cells along the 7e10 cm domain, 6600 and 6500 particles), to Ensman's
+(24 close-packed cells along the 7e10 cm domain, 6400 and 6000 particles), to Ensman's
 comparison times 3.8e4 s and 7.5e3 s.
 
 References outside the code: the Rankine-Hugoniot jump of a shock reflected from a wall
@@ -117,11 +117,12 @@ def test_subcritical_precursor_is_cooler_than_the_post_shock_gas(runs):
     """Subcritical: at the foot of the front (5 % of the density jump) the gas is far cooler
     than behind it, T_pre / T2 < 0.2 at every output after the first (measured 0.07 at
     3.8e3 s rising to 0.12 at 3.8e4 s), while the radiation there is hotter than the gas and
-    cooler than T2 (T_rad 386 K at 3.8e4 s).
-    Zel'dovich & Raizer's T_- = 315 K is the gas temperature just ahead of a resolved
-    viscous jump; here the front spans ~4 smoothing lengths (6e9 cm), three times the
-    precursor's absorption length 1 / (sqrt 3 kappa rho) = 1.9e9 cm, so the gas passes the
-    precursor inside the front and T_- is not measured."""
+    cooler than T2 (T_rad 386 K at 3.8e4 s).  Zel'dovich & Raizer's T_- = 315 K (0.36 T2) is
+    the gas temperature just ahead of a sharp viscous jump; here the front (5 % to 95 % of
+    the jump) is 5.5e9 cm wide, three times the precursor's absorption length
+    1 / (sqrt 3 kappa rho) = 1.9e9 cm, so the gas crosses part of the precursor inside the
+    front: T_pre is 106 K here and 191 K at resolution 64 (docs/radiation.md), and no bound
+    towards T_- is asserted."""
     cfg, _, _, snaps = runs["rad_shock"]
     for _, st in states(cfg, snaps):
         assert st["T_pre"] < 0.2 * st["T2"]

@@ -201,7 +201,8 @@ def shock_state(snap, cfg) -> dict:
 
 def report(run_dir, cfg) -> list:
     """T_gas, T_rad and density against the distance from the wall at each snapshot, with the
-    Rankine-Hugoniot T2 and rho2 and Zel'dovich & Raizer's T_-."""
+    Rankine-Hugoniot T2 and rho2 and Zel'dovich & Raizer's T_-; the middle panel is the last
+    snapshot near its front, each particle a dot."""
     from ..io.snapshot import read_snapshot
     plt = pyplot()
     snaps = [read_snapshot(s) for s in run_snapshots(run_dir, cfg)]
@@ -211,13 +212,14 @@ def report(run_dir, cfg) -> list:
     q = cgs_parameters(cfg)
     jump = jump_conditions(q["rho1"], q["u"], q["T1"], q["gamma"], q["mu"])
     est = precursor_estimate(q["rho1"], q["u"], q["T1"], q["gamma"], q["mu"])
+    subcritical = est["T_minus"] < jump["T2"]
     g = geometry(cfg)
     units = snaps[0].units
     length = g["length"] * units.udist
     a = g["a"] * units.udist
     edges = np.arange(0.0, g["half"] * units.udist + a, 0.5 * a)
     mid = 0.5 * (edges[1:] + edges[:-1])
-    fig, (ax_t, ax_r) = plt.subplots(2, 1, figsize=(7, 7), sharex=True, constrained_layout=True)
+    fig, (ax_t, ax_z, ax_r) = plt.subplots(3, 1, figsize=(7, 9.5), constrained_layout=True)
     for k, snap in enumerate(snaps):
         pr = profiles(snap, cfg)
         colour = f"C{k % 10}"
@@ -225,27 +227,40 @@ def report(run_dir, cfg) -> list:
                   label=f"t = {snap.time * units.utime:.3g} s")
         ax_t.plot(mid, binned(pr["d"], pr["T_rad"], edges), "--", lw=1, color=colour)
         ax_r.plot(mid, binned(pr["d"], pr["rho"], edges), "-", lw=1, color=colour)
+    for ax in (ax_t, ax_z):
+        ax.axhline(jump["T2"], color="k", ls=":", lw=1,
+                   label=f"adiabatic RH T2 = {jump['T2']:.0f} K")
+        if subcritical:
+            ax.axhline(est["T_minus"], color="grey", ls="-.", lw=1,
+                       label=f"ZR T_- = {est['T_minus']:.0f} K")
+    ax_t.set_ylabel("T [K] (gas solid, radiation dashed)")
+    ax_t.set_xlim(0.0, length)
+    ax_t.legend(fontsize=7, ncol=2)
     try:
         last = shock_state(snaps[-1], cfg)
     except ValueError:                    # no front yet: the figure without its numbers
         last = None
-    ax_t.axhline(jump["T2"], color="k", ls=":", lw=1, label=f"RH T2 = {jump['T2']:.0f} K")
-    if est["T_minus"] < jump["T2"]:
-        ax_t.axhline(est["T_minus"], color="grey", ls="-.", lw=1,
-                     label=f"ZR T_- = {est['T_minus']:.0f} K")
-    ax_t.set_ylabel("T [K] (gas solid, radiation dashed)")
-    ax_t.legend(fontsize=7, ncol=2)
+    pr = profiles(snaps[-1], cfg)
+    ax_z.plot(pr["d"], pr["T_gas"], ".", ms=1, color="tab:red", label="T_gas (particles)")
+    ax_z.plot(pr["d"], pr["T_rad"], ".", ms=1, color="tab:blue", label="T_rad (particles)")
+    if last is not None:
+        ax_z.axvline(last["x_s"], color="k", lw=0.5)
+        ax_z.axvline(last["x_foot"], color="k", lw=0.5, ls="--")
+        ax_z.set_xlim(0.0, 4.0 * last["x_s"])
+    ax_z.set_ylabel(f"T [K] at t = {snaps[-1].time * units.utime:.3g} s")
+    ax_z.legend(fontsize=7, markerscale=6)
     ax_r.axhline(jump["rho2"], color="k", ls=":", lw=1, label="adiabatic RH rho2")
     ax_r.set_yscale("log")
     ax_r.set_ylabel("rho [g/cm3]")
-    ax_r.set_xlabel("distance from the wall |x| [cm]")
     ax_r.set_xlim(0.0, length)
     ax_r.legend(fontsize=7)
-    kind = "subcritical" if est["T_minus"] < jump["T2"] else "supercritical"
+    for ax in (ax_t, ax_z, ax_r):
+        ax.set_xlabel("distance from the wall |x| [cm]")
+    kind = "subcritical" if subcritical else "supercritical"
     title = (f"radiating shock, u = {q['u'] / 1e5:g} km/s ({kind} by ZR), "
              f"N = {snaps[-1].particles.n}")
     if last is not None:
-        title += (f": at the end T_pre/T2 = {last['T_pre'] / last['T2']:.2f}, "
+        title += (f"\nat the end T_pre/T2 = {last['T_pre'] / last['T2']:.2f}, "
                   f"T2 = {last['T2']:.0f} K, rho2/rho1 = {last['rho2'] / q['rho1']:.2f}")
     ax_t.set_title(title, fontsize=8)
     out = Path(run_dir) / f"{cfg.name}_profiles.png"
