@@ -247,6 +247,9 @@ def report(run_dir, cfg) -> list:
         ax_z.axvline(last["x_s"], color="k", lw=0.5)
         ax_z.axvline(last["x_foot"], color="k", lw=0.5, ls="--")
         ax_z.set_xlim(0.0, 4.0 * last["x_s"])
+        inside = pr["d"] < 4.0 * last["x_s"]
+        top = max(np.max(pr["T_gas"][inside]), np.max(pr["T_rad"][inside]))
+        ax_z.set_ylim(0.0, 1.15 * top)      # the particles, not an off-scale reference line
     ax_z.set_ylabel(f"T [K] at t = {snaps[-1].time * units.utime:.3g} s")
     ax_z.legend(fontsize=7, markerscale=6)
     ax_r.axhline(jump["rho2"], color="k", ls=":", lw=1, label="adiabatic RH rho2")
