@@ -1,8 +1,8 @@
 """The radiating shock ``rad_shock`` (Ensman 1994, ApJ 424, 275; Whitehouse & Bate 2004,
 MNRAS 350, 1078): the subcritical (6 km/s) and supercritical (20 km/s,
 ``rad_shock_supercritical``) shocks through ``starsph.driver.run``, at a reduced resolution
-(24 close-packed cells along the 7e10 cm domain, 6400 and 6000 particles), to Ensman's
-comparison times 3.8e4 s and 7.5e3 s.
+(24 close-packed cells along the 7e10 cm domain, 6400 and 6000 particles), to 3.8e4 s and
+7.5e3 s, the comparison times of Kolb et al. (2013, A&A 559, A80).
 
 References outside the code: the Rankine-Hugoniot jump of a shock reflected from a wall
 (mass, momentum and, for the subcritical shock, energy: the gas far behind the front reaches the
@@ -10,7 +10,6 @@ adiabatic jump's T2, Zel'dovich & Raizer 1967 ch. VII), checked first against th
 closed forms; Zel'dovich & Raizer's precursor estimate T_- and the critical speed it implies;
 the conservation of kinetic + gas + radiation energy (the box has no boundary).
 """
-import math
 
 import astropy.constants as ac
 import numpy as np
@@ -63,10 +62,13 @@ def test_the_precursor_estimate_puts_6_kms_below_and_20_kms_above_critical():
 
 
 def test_bad_sections_are_refused_naming_the_key():
+    """A run without radiation, with another opacity or with another EOS is refused, the
+    message naming the key and its fix."""
     text = dump_commented_yaml(default_config("rad_shock"))
-    for override, key in (("radiation.enabled=false", "radiation.enabled: true"),
-                          ("radiation.opacity={type: bell_lin}", "radiation.opacity.type: constant"),
-                          ("eos.type=barotropic", "eos.type: adiabatic")):
+    for override, key in (
+            ("radiation.enabled=false", "radiation.enabled: true"),
+            ("radiation.opacity={type: bell_lin}", "radiation.opacity.type: constant"),
+            ("eos.type=barotropic", "eos.type: adiabatic")):
         with pytest.raises(ConfigError, match=key):
             config_from_text(text, overrides=[override])
 

@@ -104,11 +104,11 @@ def jump_conditions(rho1, u, T1, gamma, mu) -> dict:
 
 
 def precursor_estimate(rho1, u, T1, gamma, mu) -> dict:
-    """Zel'dovich & Raizer's (ch. VII) estimate for a subcritical shock: the front emits
-    2 sigma T2^4 / sqrt(3), which heats the incoming gas (enthalpy flux rho1 W c_p ... in the
-    form rho1 W k_B T / ((gamma - 1) mu m_H)) to T_- = (gamma - 1) mu m_H 2 sigma T2^4 /
+    """Zel'dovich & Raizer's (ch. VII) estimate for a subcritical shock: the flux
+    2 sigma T2^4 / sqrt(3) the front emits heats the gas that flows in, rho1 W c_v T_-,
+    c_v = k_B / ((gamma - 1) mu m_H), so T_- = (gamma - 1) mu m_H 2 sigma T2^4 /
     (sqrt(3) rho1 W k_B); T2 and W from :func:`jump_conditions`.  The shock is supercritical
-    where this reaches T2: ``u_critical`` solves T_-(u) = T2(u) (bisection)."""
+    where this reaches T2: ``u_critical`` solves T_-(u) = T2(u) (bisection in log u)."""
     def tminus(v):
         j = jump_conditions(rho1, v, T1, gamma, mu)
         R = constants.k_B / (mu * constants.m_H)
