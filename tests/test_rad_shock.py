@@ -97,7 +97,7 @@ def test_subcritical_downstream_is_the_adiabatic_rankine_hugoniot_state(runs):
     """6 km/s at 3.8e4 s: far behind the front the gas has the adiabatic jump's rho2, P2
     and T2 (887 K), and the front moves at its D (2.03 km/s, fitted over the second half of
     the run), because the energy the front radiates returns with the preheated gas
-    (Zel'dovich & Raizer ch. VII section 15).  Measured: rho2 -3.7 %, P2 -1.4 %, T2 +2.2 %,
+    (Zel'dovich & Raizer ch. VII).  Measured: rho2 -3.7 %, P2 -1.4 %, T2 +2.2 %,
     D +0.5 %; the downstream gas and radiation are in equilibrium (T_rad = T_gas to 0.1 %) and
     at rest (1.0 % of u: the plateau still settles, 0.4 % at resolution 32)."""
     cfg, _, _, snaps = runs["rad_shock"]

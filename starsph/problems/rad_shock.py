@@ -1,7 +1,7 @@
 """Sub- and supercritical radiating shocks (Ensman 1994, ApJ 424, 275; Whitehouse & Bate 2004,
 MNRAS 350, 1078, "WB04"; Zel'dovich & Raizer 1967, Physics of Shock Waves and High-Temperature
 Hydrodynamic Phenomena, ch. VII; Mihalas & Mihalas 1984, Foundations of Radiation
-Hydrodynamics, section 104).
+Hydrodynamics).
 
 Ensman's set-up is gas driven into a wall (the piston problem).  Here two streams collide at
 x = 0 in a long, thin periodic box: by symmetry the collision plane is a wall (no mass,
@@ -17,10 +17,10 @@ References computed here:
   (the downstream gas at rest).  Mass and momentum hold across the whole radiating structure
   whatever the energy exchange (the radiation pressure is negligible and off by default);
   the energy condition gives the adiabatic T2, which a subcritical shock reaches far behind
-  its front (Zel'dovich & Raizer ch. VII section 15);
+  its front (Zel'dovich & Raizer ch. VII);
 - :func:`precursor_estimate`: the pre-shock gas temperature of a subcritical shock, heated by
   the flux 2 sigma T2^4 / sqrt(3) from the front, T_- = (gamma - 1) mu m_H / (rho1 W k_B)
-  * 2 sigma T2^4 / sqrt(3) (Zel'dovich & Raizer ch. VII; Mihalas & Mihalas section 104), and
+  * 2 sigma T2^4 / sqrt(3) (Zel'dovich & Raizer ch. VII; Mihalas & Mihalas 1984), and
   the critical speed at which T_- reaches T2.
 """
 from __future__ import annotations
@@ -90,7 +90,7 @@ def cgs_parameters(cfg) -> dict:
 
 def jump_conditions(rho1, u, T1, gamma, mu) -> dict:
     """The shock reflected from a wall by gas arriving at speed u (Rankine-Hugoniot; e.g.
-    Zel'dovich & Raizer ch. I section 13): the speed relative to the upstream gas
+    Zel'dovich & Raizer ch. I): the speed relative to the upstream gas
     W = (gamma + 1) u / 4 + sqrt(((gamma + 1) u / 4)^2 + c1^2), the front's speed from the
     wall D = W - u, rho2 = rho1 W / D, P2 = P1 + rho1 W u and T2 = P2 mu m_H / (rho2 k_B)."""
     R = constants.k_B / (mu * constants.m_H)
