@@ -28,7 +28,7 @@ class Field:
     gadget: str | None = None    # name in /PartType0 (hard link), if any
     unit: str = ""               # astropy unit string of the cgs value, for humans
     disk_dtype: str | None = None
-    feature: str = ""            # "" for every run; "gravity" etc. only for runs with them
+    feature: str = ""            # "" for every run; "temperature" etc. only for runs with them
 
     @property
     def stored_dtype(self) -> str:
@@ -56,11 +56,6 @@ CORE_FIELDS: tuple[Field, ...] = (
     Field("cs", 1, "float64", (1, 0, -1), "sound speed", False, None, "cm s-1", "float32"),
     Field("divv", 1, "float64", (0, 0, -1), "velocity divergence (predicts the next h)", True, None, "s-1"),
     Field("curlvxyz", 3, "float64", (0, 0, -1), "velocity curl", False, None, "s-1", "float32"),
-    Field("poten", 1, "float64", (2, 0, -2), "gravitational potential per unit mass (G = 1)",
-          False, "Potential", "erg g-1", feature="gravity"),
-    Field("zeta", 1, "float64", (5, -1, -2), "grad-softening term zeta (Price & Monaghan "
-          "2007 eq. 27, G x length^2), read by neighbours on their later steps", True,
-          None, "cm5 g-1 s-2", feature="gravity"),
     Field("temperature", 1, "float64", TEMPERATURE_DIMS, "gas temperature mu m_H P/(rho k_B)",
           False, "Temperature", "K", "float32", feature="temperature"),
     # -- individual (block) timesteps: bin, start and end tick of the current step, allowed dt
@@ -74,18 +69,21 @@ CORE_FIELDS: tuple[Field, ...] = (
           None, "s", feature="individual"),
 )
 
-CORE_FEATURES = ("gravity", "temperature", "individual")
+CORE_FEATURES = ("temperature", "individual")
 
 
 def _assemble() -> None:
     """PARTICLE_FIELDS, FEATURES and FIELD_BY_NAME: the core fields and features, then each
-    declared physics' fields and, if it has any, its name as a feature (the sinks have none;
-    built on first use, PEP 562, since the declarations import :class:`Field` from here)."""
+    declared physics' fields (at the end, or right after the field its ``fields_after`` names)
+    and, if it has any, its name as a feature (the sinks have none; built on first use,
+    PEP 562, since the declarations import :class:`Field` from here)."""
     from .physics_registry import declarations
     fields, features = list(CORE_FIELDS), list(CORE_FEATURES)
     for decl in declarations():
         if decl.fields:
-            fields += decl.fields
+            at = (len(fields) if decl.fields_after is None
+                  else [f.name for f in fields].index(decl.fields_after) + 1)
+            fields[at:at] = decl.fields
             features.append(decl.name)
     globals().update(PARTICLE_FIELDS=tuple(fields), FEATURES=tuple(features),
                      FIELD_BY_NAME={f.name: f for f in fields})

@@ -42,12 +42,9 @@ class Physics:
     baro_Ks: tuple = ()
     baro_form: int = 0
     mu: float = 2.381                     # mean molecular weight, for temperatures
-    # self-gravity (gravity/)
-    gravity: bool = False
-    theta: float = 0.5
     # the self-declaring physics (starsph.physics_registry): (name, code-unit parameters) of
     # those enabled, read as phys.<name> (None when disabled): mhd (mhd.params.MHDParams, also
-    # the force loop's flag), sinks (sinks.config.SinkParams), radiation
+    # the force loop's flag), gravity (gravity.params.GravityParams), sinks (sinks.config.SinkParams), radiation
     declared: tuple = ()
 
     def __getattr__(self, name):
@@ -89,7 +86,8 @@ class Physics:
         """Values written to the snapshot header (Phantom names where they exist)."""
         out = {"hfact": self.hfact, "ieos": self.ieos, "gamma": self.gamma, "polyk": self.polyk,
                "kernel": self.kernel, "alpha": self.alpha_init, "alphau": self.alpha_u,
-               "beta": self.beta, "mhd": self.mhd is not None, "gravity": self.gravity}
+               "beta": self.beta, "mhd": self.mhd is not None,
+               "gravity": self.gravity is not None}
         for decl in enabled(self):
             if decl.header is not None:
                 out.update(decl.header(getattr(self, decl.name)))
@@ -112,7 +110,7 @@ class Physics:
                               polyk=table.cs0**2)
         declared = tuple((d.name, d.params(cfg, units)) for d in declarations()
                          if getattr(cfg, d.name).enabled and d.params is not None)
-        return cls(**eos_kwargs, declared=declared, gravity=cfg.gravity.enabled, theta=cfg.gravity.theta, max_energy_error=math.inf if max_err is None else max_err,
+        return cls(**eos_kwargs, declared=declared, max_energy_error=math.inf if max_err is None else max_err,
                    kernel=cfg.kernel.name, hfact=cfg.kernel.resolved_hfact, ieos=ieos,
                    gamma=cfg.eos.gamma if ieos == ADIABATIC else 1.0,
                    **({} if ieos == BAROTROPIC else {"polyk": cs * cs}),

@@ -8,13 +8,14 @@ From the declarations the rest of the code takes, with no branch of its own for 
   sections every run has or right after the one named by ``section_after``, and the checks
   against the other sections (``check_run``);
 - the particle fields (``fields``: :class:`starsph.fields.Field` records whose ``feature`` is
-  the name) in :data:`starsph.fields.PARTICLE_FIELDS`, hence in snapshots and restarts;
+  the name) in :data:`starsph.fields.PARTICLE_FIELDS` (at the end, or right after the field
+  named by ``fields_after``), hence in snapshots and restarts;
 - the code-unit parameters (``params(cfg, units)``, when the section is enabled), which the
   run's :class:`starsph.physics.Physics` holds as ``phys.<name>`` (None when disabled), and
   the snapshot header entries made from them (``header``);
 - what one run of the physics does (``attach(sim)``, its runtime object, ``sim.<name>``):
-  derivative stages inserted after a named stage, or just before one (:func:`before`;
-  ``stages``), an operator-split update after each step or block (``split``: the runtime is
+  derivative stages inserted after a named stage, just before one (:func:`before`), or in
+  place of a core stage's slot (:func:`instead`; ``stages``), an operator-split update after each step or block (``split``: the runtime is
   called ``(sim, dt)`` and may hold a ``dt_limit`` on the next step or block), the evolved
   (variable, rate) pairs (``evolved``) and the per-particle timestep constraints
   (``constraints``);
@@ -45,17 +46,26 @@ from typing import Callable, Optional
 #: place).
 DECLARATION_MODULES = (
     "starsph.mhd.declaration",
+    "starsph.gravity.declaration",
     "starsph.sinks.declaration",
     "starsph.radiation.declaration",
 )
 
 #: The prefix of a stage anchor that inserts the declared stage just before the named stage.
 BEFORE = "before:"
+#: The prefix of a stage anchor that puts the declared stage in place of the named core stage
+#: (a slot every run has: ``gravity``, which zeroes the accelerations without self-gravity).
+INSTEAD = "instead:"
 
 
 def before(stage: str) -> str:
     """The anchor (of a ``stages`` entry) that puts a declared stage just before ``stage``."""
     return BEFORE + stage
+
+
+def instead(stage: str) -> str:
+    """The anchor (of a ``stages`` entry) that puts a declared stage in place of ``stage``."""
+    return INSTEAD + stage
 
 
 @dataclass(frozen=True)
@@ -69,14 +79,15 @@ class PhysicsDeclaration:
     section_after: Optional[str] = None         # the section it follows (None: after all
                                                 # the sections every run has)
     fields: tuple = ()                          # starsph.fields.Field, feature == name
+    fields_after: Optional[str] = None          # the field they follow (None: at the end)
     params: Optional[Callable] = None           # (cfg, units) -> code-unit parameters
     check_run: Optional[Callable] = None        # (run config) -> None, raises ValueError
     header: Optional[Callable] = None           # params -> {snapshot header entry: value}
     attach: Optional[Callable] = None           # sim -> runtime object (sim.<name>)
     split: bool = False                         # the runtime is an operator-split update
     check_off: Optional[Callable] = None        # sim -> None when off, raises SimulationError
-    stages: Optional[Callable] = None           # sim -> [(after stage name | before(name),
-                                                #         Stage)]
+    stages: Optional[Callable] = None           # sim -> [(after stage name | before(name)
+                                                #         | instead(name), Stage)]
     evolved: Optional[Callable] = None          # phys -> (integrate.evolved.Pair, ...)
     constraints: Optional[Callable] = None      # (phys, n) -> [integrate.constraints.Constraint]
     ev_columns: tuple = ()                      # filled by runtime.ev_row(sim)

@@ -102,8 +102,8 @@ def test_declarations_load_in_any_order_and_the_field_registry_loads_no_solver()
 
 
 def test_sinks_come_from_their_declaration():
-    """Sinks are a registered declaration (the first after MHD's, so their section stays right
-    after gravity, before radiation's): the ``sinks:`` section is the model beside them, not one of
+    """Sinks are a registered declaration (the first after MHD's and gravity's, so their section
+    stays right after gravity, before radiation's): the ``sinks:`` section is the model beside them, not one of
     the sections every run has; phys.sinks holds their code-unit parameters (None without
     sinks), with r_acc the configured 60 au in the cloud's parsec unit and r_crit = 2 r_acc
     (the default); a run with sinks gets their stage just before the timestep and their
@@ -117,14 +117,14 @@ def test_sinks_come_from_their_declaration():
     from starsph.problems import problem_module
     from starsph.sinks.config import SinkParams, SinksConfig
 
-    assert DECLARATION_MODULES.index("starsph.sinks.declaration") == 1
-    assert [d.name for d in declarations()][:3] == ["mhd", "sinks", "radiation"]
+    assert DECLARATION_MODULES.index("starsph.sinks.declaration") == 2
+    assert [d.name for d in declarations()][:4] == ["mhd", "gravity", "sinks", "radiation"]
     sections = list(schema.RunConfig.model_fields)
     assert sections[sections.index("gravity") + 1:] == ["sinks", "radiation"]
     assert "sinks" not in schema._RunSections.model_fields
     assert schema.RunConfig.model_fields["sinks"].annotation is SinksConfig
     import starsph.fields as fields
-    assert not declarations()[1].fields and "sinks" not in fields.FEATURES   # no particle field
+    assert not declarations()[2].fields and "sinks" not in fields.FEATURES   # no particle field
 
     cfg = schema.default_config("cloud")
     phys = Physics.from_config(cfg)
@@ -275,3 +275,49 @@ def test_a_run_without_mhd_carries_none_of_it():
     state.particles.add_feature("mhd")
     with pytest.raises(SimulationError, match="mhd.enabled: true"):
         Simulation(state, phys)
+
+
+def test_gravity_comes_from_its_declaration():
+    """Self-gravity is the registered declaration after MHD's, its section anchored after
+    output: (after mhd:, before sinks:); its two fields sit in the registry where the
+    snapshots have always had them (after curl v); phys.gravity holds its code-unit
+    parameters (theta), and its tree gravity takes the ``gravity`` slot of the stage list.
+    A run without gravity (Orszag-Tang) has phys.gravity None, none of its fields, and in
+    that slot only the core stage that zeroes the accelerations; its header says False."""
+    import starsph.fields as fields
+    from starsph.gravity.config import GravityConfig
+    from starsph.gravity.params import GravityParams
+    from starsph.gravity.stages import Gravity
+    from starsph.integrate import Simulation
+    from starsph.integrate.stages import NoGravity
+    from starsph.physics import Physics
+    from starsph.physics_registry import DECLARATION_MODULES, declarations
+
+    assert DECLARATION_MODULES[1] == "starsph.gravity.declaration"
+    assert declarations()[1].name == "gravity"
+    sections = list(schema.RunConfig.model_fields)
+    assert sections[sections.index("output"):] == ["output", "mhd", "gravity", "sinks",
+                                                    "radiation"]
+    assert "gravity" not in schema._RunSections.model_fields
+    assert schema.RunConfig.model_fields["gravity"].annotation is GravityConfig
+    names = [f.name for f in fields.PARTICLE_FIELDS]
+    assert names[names.index("curlvxyz"):names.index("curlvxyz") + 4] == [
+        "curlvxyz", "poten", "zeta", "temperature"]
+    assert [f.name for f in declarations()[1].fields] == ["poten", "zeta"]
+    assert {f.feature for f in declarations()[1].fields} == {"gravity"}
+
+    cfg = schema.default_config("evrard")
+    cfg.problem.n = 500
+    cfg.gravity.theta = 0.7
+    phys = Physics.from_config(cfg)
+    assert phys.gravity == GravityParams(theta=0.7) and phys.header()["gravity"] is True
+    sim = Simulation(problem_module("evrard").initial_conditions(cfg, phys), phys)
+    assert "gravity" in sim.state.particles.features
+    assert [type(s) for s in sim.stages.list if s.name == "gravity"] == [Gravity]
+
+    sim = _orszag_tang()
+    p = sim.state.particles
+    assert sim.phys.gravity is None and sim.phys.header()["gravity"] is False
+    assert "gravity" not in p.features and not hasattr(p, "poten") and not hasattr(p, "zeta")
+    assert [type(s) for s in sim.stages.list if s.name == "gravity"] == [NoGravity]
+    assert not any(type(s).__module__.startswith("starsph.gravity") for s in sim.stages.list)

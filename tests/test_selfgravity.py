@@ -14,6 +14,7 @@ from scipy.optimize import brentq
 
 from starsph import driver
 from starsph.config import config_from_text, default_config, resolved_yaml
+from starsph.gravity.params import GravityParams
 from starsph.integrate import Simulation
 from starsph.ics.sphere import uniform_sphere
 from starsph.io.evfile import read_ev
@@ -30,7 +31,8 @@ def test_pressureless_collapse_follows_free_fall():
     rho0 = 3.0 / (4.0 * math.pi)
     sphere = uniform_sphere(n, 1.0, 1.0, placement="lattice")
     p = ParticleSet.from_arrays(sphere.xyz, 1.0 / n, 1.2 * (1.0 / n / rho0) ** (1 / 3))
-    phys = Physics(ieos=1, gamma=1.0, polyk=1e-8, gravity=True, theta=0.5, alpha_u=0.0)
+    phys = Physics(ieos=1, gamma=1.0, polyk=1e-8, alpha_u=0.0).replace(
+        gravity=GravityParams(theta=0.5))
     sim = Simulation(SimState(p), phys)
     sim.initialise()
     assert sim.globals()["epot"] == pytest.approx(-0.6, rel=0.01)     # -3/5 G M^2 / R

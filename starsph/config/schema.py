@@ -28,7 +28,6 @@ KERNEL_HFACT = {"cubic": 1.2, "quintic": 1.0, "wendland_c4": 1.5}
 PROBLEM_SPECS = problem_specs()
 PROBLEM_CLASSES = {name: spec.model for name, spec in PROBLEM_SPECS.items()}
 PERIODIC_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.periodic)
-GRAVITY_PROBLEMS = tuple(name for name, spec in PROBLEM_SPECS.items() if spec.gravity)
 PROBLEMS = tuple(PROBLEM_CLASSES)
 Problem = Union[tuple(PROBLEM_CLASSES.values())]
 globals().update({model.__name__: model for model in PROBLEM_CLASSES.values()})
@@ -201,13 +200,6 @@ class NumericsConfig(_Model):
         "to 4e-3 to 1.9e-2; 1000-particle clouds with sinks reach 2e-2 to 7e-2"))
 
 
-class GravityConfig(_Model):
-    enabled: bool = Field(False, description=(
-        "Self-gravity: tree walk with kernel-softened forces and the grad-softening term "
-        "(Price & Monaghan 2007); isolated (a cloud's periodic medium box included)"))
-    theta: float = Field(0.5, gt=0, le=1, description="Tree opening angle")
-
-
 class OutputConfig(_Model):
     ev_every: int = Field(1, gt=0, description=(
         "Steps between rows of the .ev time series and of the sink log"))
@@ -233,7 +225,6 @@ class _RunSections(_Model):
     time: TimeConfig = Field(default_factory=TimeConfig, description="Time integration and output times")
     numerics: NumericsConfig = Field(default_factory=NumericsConfig, description="Numerical parameters")
     output: OutputConfig = Field(default_factory=OutputConfig, description="Diagnostics output")
-    gravity: GravityConfig = Field(default_factory=GravityConfig, description="Self-gravity")
 
 
 class _Run(_Model):
@@ -269,12 +260,6 @@ class _Run(_Model):
     def _consistent(self):
         if self.eos.type == "barotropic":
             self.barotropic_table()                                 # errors name the key
-        if self.problem.type in GRAVITY_PROBLEMS and not self.gravity.enabled:
-            raise ValueError(f"problem {self.problem.type!r} is self-gravitating: set "
-                             "gravity.enabled: true")
-        if self.gravity.enabled and self.problem.type in PERIODIC_PROBLEMS:
-            raise ValueError(f"gravity.enabled: problem {self.problem.type!r} is a periodic box, "
-                             "and self-gravity has open boundaries only (no periodic gravity yet)")
         check = PROBLEM_SPECS[self.problem.type].check
         if check is not None:
             check(self)

@@ -56,8 +56,6 @@ class Simulation:
         for key, value in phys.header().items():      # kept where the state has them
             state.header.setdefault(key, value)
         p = state.particles
-        if phys.gravity and "gravity" not in p.features:
-            p.add_feature("gravity")
         if phys.ieos == BAROTROPIC and "temperature" not in p.features:
             p.add_feature("temperature")
         if state.step == 0 and state.time == 0.0 and not np.any(p.alpha):

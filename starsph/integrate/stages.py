@@ -8,7 +8,8 @@ called as ``stage(sim, ev)`` with the :class:`Evaluation` (arrays carried throug
 reordering, each particle's step length); ``reorder`` and ``remove`` keep its per-particle
 arrays with the particles.  :func:`build_stages` picks the stages a run's physics needs; a
 physics that declares itself (:mod:`starsph.physics_registry`) inserts its stages after a named
-one, or just before one, through its declaration, and the steppers do not change.
+one, just before one, or in a core stage's slot (self-gravity in ``gravity``), through its
+declaration, and the steppers do not change.
 """
 from __future__ import annotations
 
@@ -24,9 +25,7 @@ from ..eos import BAROTROPIC, eos_pass
 from ..eos.barotropic import barotropic_pass
 from ..forces import cullen_dehnen_update, force_pass
 from ..forces.force_loop import ForceParams, MHDArrays
-from ..gravity import gravity_pass, node_quadrupoles_pass, zeta_pass
-from ..kernels.softening import softening_tables
-from ..physics_registry import BEFORE, enabled
+from ..physics_registry import BEFORE, INSTEAD, enabled
 from ..tree import build_tree, morton_order, update_node_h
 from ..tree.morton import take_particles
 from ..tree.groups import Gas, KernelArgs
@@ -184,31 +183,10 @@ class ViscositySwitch(Stage):
                              self.density.ddivvdt, sim.active_mask())
 
 
-class Gravity(Stage):
-    """Tree gravity into axyz and poten, and the grad-softening zeta (Price & Monaghan 2007).
-
-    Gravity is isolated (no periodic images) even in a periodic box, whose use is a cloud
-    in a box of low-density medium.  Phantom's tree instead takes the minimum image of
-    every separation; in its sphere-in-box collapse that delays the density maximum by
-    about 0.01 t_ff against isolated gravity (docs/phantom_collapse.md)."""
-
-    name, phase = "gravity", "gravity"
-
-    def __init__(self, phys):
-        self.soft = softening_tables(phys.kernel)
-        self.no_period = np.zeros(3)
-
-    def __call__(self, sim, ev):
-        p, tr, phys = sim.state.particles, sim.tree, sim.phys
-        radkern, act = phys.kinfo.radkern, sim.active_mask()
-        zeta_pass(radkern, self.soft, tr, p.xyz, p.m, p.h, p.rho, self.no_period, p.zeta, act)
-        quad, radius = node_quadrupoles_pass(tr, p.xyz, p.m)
-        gravity_pass(phys.theta, radkern, self.soft, tr, quad, radius, p.xyz, p.m, p.h, p.axyz,
-                     p.poten, act)
-
-
 class NoGravity(Stage):
-    """Without gravity the force loop adds to a zero acceleration."""
+    """The ``gravity`` slot of every run: without self-gravity (whose declaration puts its
+    tree gravity here, :mod:`starsph.gravity.stages`) the force loop adds to a zero
+    acceleration."""
 
     name = "gravity"
 
@@ -242,12 +220,12 @@ class Forces(Stage):
 
     def __call__(self, sim, ev):
         p, phys = sim.state.particles, sim.phys
+        gravity = phys.gravity is not None       # the zeta term (Price & Monaghan 2007)
         ibin = p.ibin if "individual" in p.features else np.zeros(p.n, np.int8)
         field = MHDArrays.off() if self.field is None else self.field.force_arrays(p)
         force_pass(KernelArgs.of(phys.kinfo), self.par, sim.tree, Gas.from_particles(p),
-                   field, phys.gravity,
-                   p.zeta if phys.gravity else self.no_zeta, sim.period, sim.active_mask(),
-                   ibin, self.courant.dt, self.ibin_neigh)
+                   field, gravity, p.zeta if gravity else self.no_zeta, sim.period,
+                   sim.active_mask(), ibin, self.courant.dt, self.ibin_neigh)
 
 
 class DissipativeHeating(Stage):
@@ -293,18 +271,22 @@ def build_stages(sim) -> Stages:
     stages = [Order(), density, Eos(phys, sim.state)]
     if phys.switch:
         stages.append(ViscositySwitch(density))
-    stages += [Gravity(phys) if phys.gravity else NoGravity(), forces]
+    stages += [NoGravity(), forces]
     if not phys.evolve_u:
         stages.append(DissipativeHeating())
     stages.append(TimestepStage(sim.timestep))
     for decl in enabled(phys):                  # the declared physics' stages
         for anchor, stage in (decl.stages(sim) if decl.stages is not None else ()):
             names = [s.name for s in stages]
-            where, anchor = (("before", anchor[len(BEFORE):]) if anchor.startswith(BEFORE)
-                             else ("after", anchor))
+            where, anchor = next(((w, anchor[len(prefix):]) for w, prefix in
+                                  (("before", BEFORE), ("instead of", INSTEAD))
+                                  if anchor.startswith(prefix)), ("after", anchor))
             if anchor not in names:
                 raise ValueError(f"physics {decl.name!r} puts its stage {stage.name!r} {where} "
                                  f"{anchor!r}, which this run does not have; its stages: "
                                  f"{', '.join(names)}")
-            stages.insert(names.index(anchor) + (where == "after"), stage)
+            if where == "instead of":
+                stages[names.index(anchor)] = stage
+            else:
+                stages.insert(names.index(anchor) + (where == "after"), stage)
     return Stages(stages)
