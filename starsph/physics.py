@@ -44,7 +44,8 @@ class Physics:
     mu: float = 2.381                     # mean molecular weight, for temperatures
     # the self-declaring physics (starsph.physics_registry): (name, code-unit parameters) of
     # those enabled, read as phys.<name> (None when disabled): mhd (mhd.params.MHDParams, also
-    # the force loop's flag), gravity (gravity.params.GravityParams), sinks (sinks.config.SinkParams), radiation
+    # the force loop's flag), gravity (gravity.params.GravityParams), sinks
+    # (sinks.config.SinkParams), radiation
     declared: tuple = ()
 
     def __getattr__(self, name):
