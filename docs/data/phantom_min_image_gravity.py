@@ -17,7 +17,7 @@ import sys
 import numpy as np
 from numba import njit
 
-import starsph.integrate.stages as S
+import starsph.gravity.stages as S
 from starsph.gravity.walk import pair_softened
 from starsph.tree.walk import min_image
 from starsph.gravity.zeta import zeta_pass
@@ -63,12 +63,12 @@ def min_image_correction(xyz, m, h, period, radkern, breaks, phi_poly, phi_inv, 
 
 
 def _gravity_min_image(self, sim, ev):
-    """stages.Gravity with the period given to zeta and the minimum-image correction added."""
+    """gravity.stages.Gravity with the period given to zeta and the minimum-image correction added."""
     p, tr, phys = sim.state.particles, sim.tree, sim.phys
     radkern, act = phys.kinfo.radkern, sim.active_mask()
     zeta_pass(radkern, self.soft, tr, p.xyz, p.m, p.h, p.rho, sim.period, p.zeta, act)
     quad, radius = node_quadrupoles_pass(tr, p.xyz, p.m)
-    gravity_pass(phys.theta, radkern, self.soft, tr, quad, radius, p.xyz, p.m, p.h, p.axyz,
+    gravity_pass(phys.gravity.theta, radkern, self.soft, tr, quad, radius, p.xyz, p.m, p.h, p.axyz,
                  p.poten, act)
     if np.all(sim.period > 0):
         min_image_correction(p.xyz, p.m, p.h, sim.period, radkern, *self.soft,
