@@ -63,7 +63,8 @@ def min_image_correction(xyz, m, h, period, radkern, breaks, phi_poly, phi_inv, 
 
 
 def _gravity_min_image(self, sim, ev):
-    """gravity.stages.Gravity with the period given to zeta and the minimum-image correction added."""
+    """gravity.stages.Gravity with the period given to zeta and the minimum-image correction
+    added."""
     p, tr, phys = sim.state.particles, sim.tree, sim.phys
     radkern, act = phys.kinfo.radkern, sim.active_mask()
     zeta_pass(radkern, self.soft, tr, p.xyz, p.m, p.h, p.rho, sim.period, p.zeta, act)
