@@ -4,10 +4,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from .eos import ADIABATIC, BAROTROPIC, EOS_IDS, ISOTHERMAL
+from .eos import ADIABATIC, BAROTROPIC, DEFAULT_MU, EOS_IDS, ISOTHERMAL, equation_of_state
 from .forces.force_loop import SIGNAL_PRESSURE, SIGNAL_VELOCITY
 from .kernels import kernel_info
 from .physics_registry import declarations, enabled
@@ -41,7 +42,8 @@ class Physics:
     baro_gammas: tuple = ()
     baro_Ks: tuple = ()
     baro_form: int = 0
-    mu: float = 2.381                     # mean molecular weight, for temperatures
+    mu: float = DEFAULT_MU                # mean molecular weight, for temperatures
+    uergg: float = 1.0                    # code specific energy in erg/g (CodeUnits.uergg)
     # the self-declaring physics (starsph.physics_registry): (name, code-unit parameters) of
     # those enabled, read as phys.<name> (None when disabled): mhd (mhd.params.MHDParams, also
     # the force loop's flag), gravity (gravity.params.GravityParams), sinks
@@ -73,15 +75,20 @@ class Physics:
     def kinfo(self):
         return kernel_info(self.kernel)
 
-    @property
-    def evolve_u(self) -> bool:
-        return self.ieos not in (ISOTHERMAL, BAROTROPIC)
+    @cached_property
+    def eos(self):
+        """The run's :class:`starsph.eos.EquationOfState` (P, c_s, T, internal and work
+        energy; c_v and u(T) for the ideal gas), in code units."""
+        baro = None
+        if self.ieos == BAROTROPIC:
+            baro = (np.asarray(self.baro_breaks), np.asarray(self.baro_gammas),
+                    np.asarray(self.baro_Ks), self.baro_form)
+        return equation_of_state(self.ieos, gamma=self.gamma, polyk=self.polyk, mu=self.mu,
+                                 uergg=self.uergg, barotropic=baro)
 
     @property
-    def barotropic_arrays(self):
-        """(rho_breaks, gammas, Ks, form) for :func:`starsph.eos.barotropic.barotropic_pass`."""
-        return (np.asarray(self.baro_breaks), np.asarray(self.baro_gammas),
-                np.asarray(self.baro_Ks), self.baro_form)
+    def evolve_u(self) -> bool:
+        return self.eos.evolves_u
 
     def header(self) -> dict:
         """Values written to the snapshot header (Phantom names where they exist)."""
@@ -103,11 +110,11 @@ class Physics:
         dt_max = to_code(cfg.time.dt_max, units, TIME)
         visc = cfg.viscosity
         max_err = cfg.numerics.max_energy_error
-        eos_kwargs = {}
+        eos_kwargs = {"mu": cfg.eos.resolved_mu, "uergg": float(units.uergg)}
         if ieos == BAROTROPIC:
             table = cfg.barotropic_table()
-            eos_kwargs = dict(baro_breaks=tuple(table.rho_breaks), baro_gammas=tuple(table.gammas),
-                              baro_Ks=tuple(table.Ks), baro_form=int(table.form_id), mu=table.mu,
+            eos_kwargs.update(baro_breaks=tuple(table.rho_breaks), baro_gammas=tuple(table.gammas),
+                              baro_Ks=tuple(table.Ks), baro_form=int(table.form_id),
                               polyk=table.cs0**2)
         declared = tuple((d.name, d.params(cfg, units)) for d in declarations()
                          if getattr(cfg, d.name).enabled and d.params is not None)

@@ -94,6 +94,9 @@ class PhysicsDeclaration:
     energy_columns: tuple = ()                  # of ev_columns: part of etot
     budget_columns: tuple = ()                  # of ev_columns: booked into ebudget
     ev_every_run: bool = False                  # ev_columns are in every run's .ev layout
+    restart_keys: tuple = ()                    # keys of its section a restart may change
+    migrate: Optional[Callable] = None          # (raw run dict) -> None: moves keys of older
+                                                # versions (configs stored in snapshots)
 
     def section_model(self) -> type:
         """The section's model (imported here when ``section`` names it, so that reading the

@@ -9,7 +9,7 @@ import pytest
 
 from starsph.eos.barotropic import (PIECEWISE, PRESETS, SMOOTH_SQRT, SMOOTH_SUM,
                                     BarotropicTable, barotropic_internal_energy, barotropic_pass,
-                                    barotropic_preset, barotropic_temperature)
+                                    barotropic_preset)
 from starsph.units import CodeUnits
 
 # the BBB03 / Price & Bate cloud's natural units (Phantom's setup_cluster: 0.1 pc, 1 Msun)
@@ -152,7 +152,7 @@ def test_temperature_override_and_function():
     t20 = barotropic_preset("bate_bonnell_bromm_2003", UNITS, temperature="20 K")
     assert t20.cs0 * UNITS.uvel == pytest.approx(cs_iso_cgs(20.0, 2.46), rel=1e-12)
     p, _ = t20.evaluate(np.array([1.0]))
-    assert barotropic_temperature(p, np.array([1.0]), 2.46, UNITS) == pytest.approx(20.0)
+    assert t20.temperature(np.array([1.0]))[0] == pytest.approx(20.0)
 
 
 def test_independent_of_code_units():

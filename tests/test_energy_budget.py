@@ -16,11 +16,12 @@ from scipy.integrate import quad
 
 from starsph import driver
 from starsph.config import config_from_text, default_config, resolved_yaml
-from starsph.eos.barotropic import BarotropicTable, barotropic_pass
+from starsph.eos.barotropic import BarotropicTable, barotropic_pass, barotropic_work_energy
+from starsph.eos.isothermal import isothermal_work_energy
 from starsph.gravity.walk import direct_gravity_pass
 from starsph.integrate import SimulationError
-from starsph.integrate.energy import (barotropic_work_energy, isothermal_work_energy,
-                                      removed_gas_energy)
+from starsph.integrate.energy import removed_gas_energy
+from starsph.io import load_snapshot
 from starsph.io.evfile import read_ev
 from starsph.kernels.softening import softening_tables
 from starsph.sinks.gravity import kernel_tables
@@ -123,7 +124,7 @@ def _cloud(*overrides):
 
 def _errors(ev):
     """Budget and bare-E changes over the run, both in units of the largest
-    max(|E_pot|, E_kin + E_mag + E_psi) so far (the health check's scale)."""
+    max(|E_pot|, E_kin + E_mag + E_psi) so far (the health check's scale, less its E_int)."""
     scale = np.maximum.accumulate(np.maximum(np.abs(ev["epot"]),
                                              ev["ekin"] + ev["emag"] + ev["epsi"]))
     return ((ev["ebudget"] - ev["ebudget"][0]) / scale, (ev["etot"] - ev["etot"][0]) / scale)
@@ -181,6 +182,26 @@ def test_health_check_stops_a_drifting_budget(make_tiny_config, tmp_path):
     cfg.numerics.max_energy_error = 1e-12
     with pytest.raises(SimulationError, match="numerics.max_energy_error"):
         driver.run(cfg, tmp_path)
+
+
+def test_static_isothermal_box_has_its_internal_energy_as_scale(tmp_path):
+    """The default uniform_box (isothermal gas at rest, no gravity) has E_kin = E_pot = 0, so
+    the health check's scale is its internal energy (3/2) c_s^2 M; before E_int was in the
+    scale, round-off in sum m c_s^2 ln rho over a zero scale stopped the run at t = 0.02.
+    Asserted: the run reaches t_end under the default limit, the scale is (3/2) c_s^2 M to
+    1e-12, and the budget holds to 1e-12 of it."""
+    cfg = config_from_text(resolved_yaml(default_config("uniform_box")),
+                           overrides=["problem.resolution=12", "output.progress=false"])
+    assert cfg.eos.type == "isothermal" and cfg.numerics.max_energy_error is not None
+    result = driver.run(cfg, tmp_path, progress=False)
+    ev = read_ev(tmp_path / "uniform_box01.ev")
+    assert ev["time"][-1] == pytest.approx(0.1)
+    last = load_snapshot(result.snapshots[-1])
+    cs2 = float(cfg.eos.cs) ** 2
+    escale = last.header["escale"]
+    mass = float(np.sum(last["m"]))
+    assert escale == pytest.approx(1.5 * cs2 * mass, rel=1e-12)
+    assert np.max(np.abs(ev["ebudget"] - ev["ebudget"][0])) < 1e-12 * escale
 
 
 def test_sink_merger_books_the_pair_energy_and_the_sink_gas_change():

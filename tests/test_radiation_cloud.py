@@ -35,7 +35,7 @@ def cloud_config(*sets) -> RunConfig:
 
 def test_ideal_gas_cloud_starts_at_10_K_and_its_medium_in_pressure_balance():
     """eos.type adiabatic: u = c_v T with T = problem.temperature (10 K by default) and
-    c_v = k_B / ((gamma - 1) mu m_H), mu = radiation.mu; the medium is hotter by the density
+    c_v = k_B / ((gamma - 1) mu m_H), mu = eos.mu (2.381 when null); the medium is hotter by the density
     contrast, so P = rho k_B T / (mu m_H) is the same (to round-off); an rms Mach number is
     in units of that isothermal sound speed."""
     cfg = cloud_config("problem.n=300", "sinks.enabled=false",
@@ -43,7 +43,7 @@ def test_ideal_gas_cloud_starts_at_10_K_and_its_medium_in_pressure_balance():
     sim = driver.new_simulation(cfg)
     p, units = sim.state.particles, cfg.units.code_units()
     cloud = p.iorig < sim.state.header["n_cloud"]
-    mu = cfg.radiation.mu
+    mu = cfg.eos.resolved_mu
     c_v = K_B / (0.4 * mu * M_P)                                          # erg/g/K
     T = p.u * units.uergg / c_v
     assert np.allclose(T[cloud], 10.0, rtol=1e-12)

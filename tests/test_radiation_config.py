@@ -21,7 +21,8 @@ from starsph.config.yamlio import ConfigError, config_from_text, dump_commented_
 from starsph.radiation import solver
 from starsph.radiation.config import (RadiationConfig, build_radiation, check_run,
                                       _petsc_names)
-from starsph.radiation.gas import IdealGas, radiation_constants
+from starsph.eos import IdealGas
+from starsph.radiation.constants import radiation_constants
 from starsph.radiation.opacity import (BellLinOpacity, OpacityRangeError, PowerLawOpacity,
                                        TableOpacity)
 from starsph.units import CodeUnits
@@ -312,13 +313,15 @@ def test_c_v_matches_the_gas_law_and_u_round_trips():
     for gamma, mu in ((5 / 3, 2.381), (1.4, 2.46), (1.1, 0.6)):
         gas = IdealGas(gamma, mu)
         rho, T = np.array([1e-20, 1e-13, 1e-3]), np.array([10.0, 1e3, 1e5])
-        np.testing.assert_allclose(gas.pressure(rho, gas.u(T)), rho * kB * T / (mu * mH),
-                                   rtol=1e-12)
-        np.testing.assert_allclose(gas.temperature(gas.u(T)), T, rtol=1e-14)
+        pressure, cs = np.empty(3), np.empty(3)
+        gas.update(rho, gas.u_of_temperature(T), pressure, cs)
+        np.testing.assert_allclose(pressure, rho * kB * T / (mu * mH), rtol=1e-12)
+        np.testing.assert_allclose(gas.temperature_of_u(gas.u_of_temperature(T)), T, rtol=1e-14)
         code = IdealGas.in_units(gamma, mu, PC_MSUN)
-        u_code = code.u(T)
-        np.testing.assert_allclose(u_code * PC_MSUN.uergg, gas.u(T), rtol=1e-12)
-        np.testing.assert_allclose(code.u(code.temperature(u_code)), u_code, rtol=1e-14)
+        u_code = code.u_of_temperature(T)
+        np.testing.assert_allclose(u_code * PC_MSUN.uergg, gas.u_of_temperature(T), rtol=1e-12)
+        np.testing.assert_allclose(code.u_of_temperature(code.temperature_of_u(u_code)),
+                                   u_code, rtol=1e-14)
     with pytest.raises(ValueError, match="eos.gamma must be > 1"):
         IdealGas(1.0, 2.381)
 
@@ -340,10 +343,10 @@ def test_setup_initial_field_boundary_and_the_implicit_update(load):
     assert setup.boundary.radius == pytest.approx(0.05)             # code length is 1 pc
     assert setup.boundary_energy_density == pytest.approx(setup.a_rad * 20.0 ** 4, rel=1e-14)
     rho = np.array([1.0, 2.0])
-    np.testing.assert_allclose(setup.initial_xi(rho, setup.gas.u([10.0, 50.0])),
+    np.testing.assert_allclose(setup.initial_xi(rho, setup.gas.u_of_temperature([10.0, 50.0])),
                                setup.a_rad * 15.0 ** 4 / rho, rtol=1e-14)
     gas_T = build(load, {"type": "constant", "kappa": "1 cm2/g"})
-    np.testing.assert_allclose(gas_T.initial_xi(rho, gas_T.gas.u([10.0, 50.0])),
+    np.testing.assert_allclose(gas_T.initial_xi(rho, gas_T.gas.u_of_temperature([10.0, 50.0])),
                                gas_T.a_rad * np.array([10.0, 50.0]) ** 4 / rho, rtol=1e-12)
     fld = setup.implicit_fld(kernel_info("cubic"))
     assert (fld.c_v, fld.tol, fld.solver) == (setup.gas.c_v, 1e-8, setup.solver)

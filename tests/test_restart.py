@@ -128,6 +128,22 @@ def test_restart_refuses_overrides_that_change_the_run(sod_reference, tmp_path, 
     assert {p.name: p.read_bytes() for p in run_dir.iterdir()} == before
 
 
+def test_restart_keys_of_a_physics_come_from_its_declaration():
+    """Each physics names the keys of its section that a restart may change (its solver
+    tolerances, its guards); the rest of its section stays fixed."""
+    from starsph.config import default_config, resolved_yaml, restart_config, restart_keys
+    assert "mhd.max_mean_hdivb" in restart_keys() and "radiation.solver.rtol" in restart_keys()
+    cloud = resolved_yaml(default_config("cloud"))
+    assert restart_config(cloud, overrides=["mhd.max_mean_hdivb=0.5"]).mhd.max_mean_hdivb == 0.5
+    with pytest.raises(ConfigError, match="--restart cannot change mhd.cleaning.overclean"):
+        restart_config(cloud, overrides=["mhd.cleaning.overclean=2"])
+    rad = resolved_yaml(default_config("rad_diffusion"))
+    assert restart_config(rad, overrides=["radiation.solver.rtol=1e-9"]).radiation.solver.rtol \
+        == 1e-9
+    with pytest.raises(ConfigError, match="--restart cannot change radiation.opacity.kappa"):
+        restart_config(rad, overrides=["radiation.opacity.kappa=1 cm2/g"])
+
+
 def test_restart_skips_a_truncated_newest_snapshot(sod_reference, tmp_path, caplog):
     """A crash while writing sod_00003 (after the .ev rows up to t = 0.2 were written)."""
     run_dir = tmp_path / "crashed"

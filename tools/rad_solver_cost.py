@@ -134,7 +134,7 @@ def update_args(sim):
         xi[fixed] = rad.setup.boundary_energy_density / p.rho[fixed]
     held = rad.held_gas(sim)
     if held is not None:
-        u_in[held] = rad.setup.gas.u(rad.setup.boundary.temperature)
+        u_in[held] = rad.setup.gas.u_of_temperature(rad.setup.boundary.temperature)
     dt = block_length(sim)
     args = (float(dt), offsets, nbrs, p.xyz, p.h, p.m, p.rho, p.omega, u_in, xi, sim.period)
     return args, fixed, t_lists, (offsets, nbrs)

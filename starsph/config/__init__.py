@@ -6,7 +6,7 @@
 """
 from .quantity import (DENSITY, ENERGY, FREQUENCY, LENGTH, MASS, PRESSURE, SPECIFIC_ENERGY,
                        TEMPERATURE, TIME, VELOCITY, QuantityType, parse_quantity, to_code)
-from .yamlio import (RESTART_KEYS, ConfigError, apply_override, config_from_text,
+from .yamlio import (RESTART_KEYS, restart_keys, ConfigError, apply_override, config_from_text,
                      dump_commented_yaml, load_config, parse_yaml, resolved_yaml,
                      restart_config)
 
@@ -19,7 +19,7 @@ __all__ = [
     "NumericsConfig", "OutputConfig", "State", "SodProblem", "SedovProblem",
     "KelvinHelmholtzProblem", "UniformBoxProblem", "default_config",
     "ConfigError", "load_config", "config_from_text", "apply_override", "dump_commented_yaml",
-    "resolved_yaml", "restart_config", "RESTART_KEYS", "parse_yaml",
+    "resolved_yaml", "restart_config", "RESTART_KEYS", "restart_keys", "parse_yaml",
 ]
 
 # The names of .schema are imported on first use (PEP 562): the problems' and the physics'

@@ -81,7 +81,8 @@ class EosConfig(_Model):
     temperature: Optional[PositiveTemperature] = Field(None, description=(
         "Barotropic: temperature of the isothermal gas; null = the preset's 10 K"))
     mu: Optional[float] = Field(None, gt=0, description=(
-        "Barotropic: mean molecular weight; null = the preset's (2.381 Phantom, 2.46 BBB03)"))
+        "Mean molecular weight, for temperatures (and the ideal gas's c_v = k_B / ((gamma - 1) "
+        "mu m_H)); null = the barotropic preset's (2.381 Phantom, 2.46 BBB03), else 2.381"))
     rho_breaks: Optional[list[Density]] = Field(None, description=(
         "Barotropic: transition densities (increasing), replacing the preset's; with gammas"))
     gammas: Optional[list[float]] = Field(None, description=(
@@ -93,7 +94,7 @@ class EosConfig(_Model):
 
     @model_validator(mode="after")
     def _check(self):
-        barotropic_keys = [k for k in ("temperature", "mu", "rho_breaks", "gammas",
+        barotropic_keys = [k for k in ("temperature", "rho_breaks", "gammas",
                                        "warm_medium")
                            if getattr(self, k) is not None]
         if self.type != "barotropic" and barotropic_keys:
@@ -115,6 +116,15 @@ class EosConfig(_Model):
             raise ValueError("eos.rho_breaks and eos.gammas go together: give both or neither")
         return self
 
+    @property
+    def resolved_mu(self) -> float:
+        """The mean molecular weight: eos.mu, or the barotropic preset's, or Phantom's 2.381."""
+        from ..eos import DEFAULT_MU
+        from ..eos.barotropic import PRESETS
+        if self.mu is not None:
+            return float(self.mu)
+        return float(PRESETS[self.preset]["mu"]) if self.type == "barotropic" else DEFAULT_MU
+
     def barotropic_table(self, units: CodeUnits, warm_default=None):
         """The :class:`starsph.eos.barotropic.BarotropicTable` of this section, in ``units``;
         ``warm_default`` (T in K, rho in code units) is the warm branch used when
@@ -124,7 +134,7 @@ class EosConfig(_Model):
         temperature = preset["temperature"] if self.temperature is None else self.temperature
         if isinstance(temperature, u.Quantity):
             temperature = float(temperature.to_value(u.K))
-        mu = preset["mu"] if self.mu is None else self.mu
+        mu = self.resolved_mu
         if self.rho_breaks is None:
             breaks = [b / units.udens for b in preset["rho_breaks_cgs"]]
             gammas = preset["gammas"]
@@ -255,6 +265,17 @@ class _Run(_Model):
     def barotropic_table(self):
         """The run's barotropic EOS in code units, with the medium's warm branch if any."""
         return self.eos.barotropic_table(self.units.code_units(), self._warm_branch())
+
+    @model_validator(mode="before")
+    @classmethod
+    def _migrate(cls, data):
+        """Keys that older versions wrote (snapshots, campaign members) in today's places."""
+        if isinstance(data, dict):
+            data = copy.deepcopy(data)
+            for decl in declarations():
+                if decl.migrate is not None:
+                    decl.migrate(data)
+        return data
 
     @model_validator(mode="after")
     def _consistent(self):

@@ -87,27 +87,36 @@ def config_from_text(text, source="<string>", overrides=()):
                           f"{'s' if len(lines) > 1 else ''}):\n  " + "\n  ".join(lines)) from None
 
 
-#: What a restart may change: when to stop, what to write, threads, tolerances and run guards.
-#: Everything else (the problem, the kernel, the physics) is fixed by the snapshot.
+#: What a restart may change of the sections every run has: when to stop, what to write,
+#: threads, tolerances and run guards.  Each physics adds its own (its declaration's
+#: ``restart_keys``, :func:`restart_keys`); everything else (the problem, the kernel, the
+#: physics) is fixed by the snapshot.
 RESTART_KEYS = ("time.t_end", "time.dt_output", "time.dt_max", "time.max_steps",
                 "time.dt_min_fraction", "numerics.threads", "numerics.tol_h",
-                "numerics.max_energy_error", "mhd.max_mean_hdivb", "output.ev_every",
-                "output.progress")
+                "numerics.max_energy_error", "output.ev_every", "output.progress")
+
+
+def restart_keys() -> tuple:
+    """:data:`RESTART_KEYS` and the keys the declared physics let a restart change."""
+    from ..physics_registry import declarations
+    return RESTART_KEYS + tuple(f"{d.name}.{key}" for d in declarations()
+                                for key in d.restart_keys)
 
 
 def restart_config(text, source="<snapshot>", overrides=()):
     """The config stored in a snapshot with restart ``overrides`` applied; an override of any
-    key outside :data:`RESTART_KEYS` is refused, naming the key."""
+    key outside :func:`restart_keys` is refused, naming the key."""
     from .schema import _changed_keys
 
     stored = config_from_text(text, source=source)
     cfg = config_from_text(text, source=source, overrides=overrides)
     changed = [k.lstrip(".") for k in _changed_keys(cfg.model_dump(mode="json"),
                                                      stored.model_dump(mode="json"), "")]
-    refused = [k for k in changed if k not in RESTART_KEYS]
+    allowed = restart_keys()
+    refused = [k for k in changed if k not in allowed]
     if refused:
         raise ConfigError(f"--restart cannot change {refused[0]}: a restart continues the run in "
-                          f"its snapshot; it may change only {', '.join(RESTART_KEYS)}. "
+                          f"its snapshot; it may change only {', '.join(allowed)}. "
                           "Start a new run (starsph run FILE --set ...) to change the rest")
     return cfg
 

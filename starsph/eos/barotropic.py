@@ -59,6 +59,7 @@ from numba import njit, prange
 
 from .. import constants
 from ..units import CodeUnits
+from .base import EquationOfState
 
 PIECEWISE, SMOOTH_SUM, SMOOTH_SQRT = 0, 1, 2
 #: The warm branch's ramp from c_w^2 to c_s0^2 spans this factor in density (Phantom's
@@ -368,6 +369,12 @@ class BarotropicTable:
         """``(rho_breaks, gammas, Ks, form_id)`` for :func:`barotropic_pass`."""
         return self.rho_breaks, self.gammas, self.Ks, self.form_id
 
+    def equation_of_state(self) -> "Barotropic":
+        """This table as an :class:`~starsph.eos.base.EquationOfState` (code specific energy
+        in the table's units, erg/g without them)."""
+        uergg = 1.0 if self.units is None else float(self.units.uergg)
+        return Barotropic(*self.arrays(), mu=self.mu, uergg=uergg)
+
     def evaluate(self, rho):
         """(P, c_s) arrays for densities ``rho`` (code units)."""
         rho = np.ascontiguousarray(np.atleast_1d(np.asarray(rho, dtype=np.float64)))
@@ -396,7 +403,7 @@ class BarotropicTable:
                              "with units=CodeUnits(...)")
         rho = np.atleast_1d(np.asarray(rho, dtype=np.float64))
         p, _ = self.evaluate(rho)
-        return barotropic_temperature(p, rho, self.mu, self.units)
+        return self.equation_of_state().temperature(rho, None, p)
 
     def describe(self) -> dict:
         """Plain-dict summary in cgs where units are known (for provenance / logs)."""
@@ -434,13 +441,89 @@ def barotropic_internal_energy(rho, pressure, rho_breaks, gammas, form):
     return np.where(g > 1.0, ponrho / np.where(g > 1.0, g - 1.0, 1.0), 1.5 * ponrho)
 
 
-def barotropic_temperature(pressure, rho, mu, units: CodeUnits):
-    """T [K] = mu m_H (P/rho) / k_B, with P and rho in code units (P/rho in units of uergg)."""
-    pressure = np.asarray(pressure, dtype=np.float64)
+def _power_integral(K, g, a, b):
+    """int_a^b K rho^(g - 2) drho for a polytropic piece P = K rho^g (a, b > 0)."""
+    if g == 1.0:
+        return K * np.log(b / a)
+    return K * (b ** (g - 1.0) - a ** (g - 1.0)) / (g - 1.0)
+
+
+def barotropic_work_energy(rho, rho_breaks, gammas, Ks, form):
+    """The work integral u(rho) = int P/rho^2 drho (:mod:`starsph.integrate.energy`, eq. 1) for
+    the barotropic law of :func:`barotropic_pass` (the same arrays, code units).
+
+    ``piecewise``: P = K_i rho^gamma_i on [rho_i, rho_{i+1}) (gamma_0 = 1 below rho_1, the warm
+    ramp a piece with gamma < 0), so u is c_0^2 ln(rho/rho_1) below rho_1 and, above,
+    the sum of int K_i rho^(gamma_i - 2) drho over the pieces crossed: zero at rho_1.
+    ``smooth_sum``: P = c^2 rho [1 + x^(g-1)], x = rho/rho_c:
+    u = c^2 [ln x + (x^(g-1) - 1)/(g - 1)].
+    ``smooth_sqrt``: P = c^2 rho s, s = (1 + x^k)^(1/2), k = 2(g - 1):
+    u = (c^2/k) [2 s + ln((s - 1)/(s + 1))] (d/drho of it is c^2 s/rho), shifted to zero at
+    rho_c; ln(s - 1) is taken as ln x^k - ln(s + 1) so that low densities keep their digits.
+    """
     rho = np.asarray(rho, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ponrho = np.where(rho > 0, pressure / np.where(rho > 0, rho, 1.0), 0.0)
-    return mu * constants.m_H * ponrho * units.uergg / constants.k_B
+    rb = np.asarray(rho_breaks, dtype=np.float64)
+    ga = np.asarray(gammas, dtype=np.float64)
+    ks = np.asarray(Ks, dtype=np.float64)
+    if np.any(~(rho > 0.0)):
+        raise ValueError("barotropic_work_energy: every density must be positive (the work "
+                         "integral int P/rho^2 drho diverges at rho = 0)")
+    if form == PIECEWISE:
+        npiece = rb.shape[0]
+        if npiece == 1:                               # isothermal only: reference rho = 1
+            return _power_integral(ks[0], ga[0], 1.0, rho)
+        ref = rb[1]
+        base = np.zeros(npiece)                       # u at the lower edge of each piece
+        for j in range(2, npiece):
+            base[j] = base[j - 1] + _power_integral(ks[j - 1], ga[j - 1], rb[j - 1], rb[j])
+        piece = np.clip(np.searchsorted(rb, rho, side="right") - 1, 0, npiece - 1)
+        out = np.empty_like(rho)
+        low = piece == 0
+        out[low] = _power_integral(ks[0], ga[0], ref, rho[low])
+        for j in range(1, npiece):
+            sel = piece == j
+            if np.any(sel):
+                out[sel] = base[j] + _power_integral(ks[j], ga[j], rb[j], rho[sel])
+        return out
+    cs2, rho_c, g = ks[0], rb[1], ga[1]
+    lnx = np.log(rho / rho_c)
+    if form == SMOOTH_SUM:
+        return cs2 * (lnx + np.expm1((g - 1.0) * lnx) / (g - 1.0))
+    if form == SMOOTH_SQRT:
+        k = 2.0 * (g - 1.0)
+        s = np.sqrt(1.0 + np.exp(k * lnx))
+        s1 = math.sqrt(2.0)
+        return cs2 / k * (2.0 * (s - s1) + k * lnx - 2.0 * np.log((s + 1.0) / (s1 + 1.0)))
+    raise ValueError(f"barotropic_work_energy: unknown form {form!r}")
+
+
+class Barotropic(EquationOfState):
+    """The barotropic EOS of a :class:`BarotropicTable` (its ``arrays()``), behind the
+    interface of :class:`starsph.eos.base.EquationOfState`; the temperature is a snapshot
+    field of every barotropic run."""
+
+    ieos = 8
+    temperature_field = True
+
+    def __init__(self, rho_breaks, gammas, Ks, form, mu: float, uergg: float = 1.0):
+        super().__init__(mu, uergg)
+        self.rho_breaks = np.asarray(rho_breaks, dtype=np.float64)
+        self.gammas = np.asarray(gammas, dtype=np.float64)
+        self.Ks = np.asarray(Ks, dtype=np.float64)
+        self.form = int(form)
+
+    def update(self, rho, u, pressure, cs) -> None:
+        barotropic_pass(rho, pressure, cs, self.rho_breaks, self.gammas, self.Ks, self.form)
+
+    def internal_energy(self, rho, u, pressure):
+        return barotropic_internal_energy(rho, pressure, self.rho_breaks, self.gammas, self.form)
+
+    def work_energy(self, rho, u):
+        return barotropic_work_energy(rho, self.rho_breaks, self.gammas, self.Ks, self.form)
+
+    def describe(self) -> dict:
+        return {**super().describe(), "form": self.form, "rho_breaks": self.rho_breaks.tolist(),
+                "gammas": self.gammas.tolist()}
 
 
 def barotropic_preset(name: str, units: CodeUnits, **overrides) -> BarotropicTable:

@@ -8,7 +8,6 @@ import math
 import numpy as np
 
 from ..physics_registry import declarations, enabled
-from .energy import specific_energy
 from .errors import SimulationError
 
 #: The .ev columns every run writes (Phantom's evwrite layout), the declared physics'
@@ -60,7 +59,7 @@ def globals_of(sim) -> dict:
     m = p.m
     ekin = 0.5 * float(np.sum(m * np.sum(p.vxyz**2, axis=0)))
     sinks = sim.state.sinks if sim.phys.sinks else None
-    etherm = float(np.sum(m * specific_energy(p, sim.phys))) if p.n else 0.0
+    etherm = float(np.sum(m * sim.phys.eos.work_energy(p.rho, p.u))) if p.n else 0.0
     mom = np.sum(m * p.vxyz, axis=1)
     ang = np.sum(m * np.cross(p.xyz.T, p.vxyz.T).T, axis=1)
     mtot = float(np.sum(m))
@@ -113,16 +112,23 @@ def energy_error(sim, glob: dict) -> float:
     """|E_budget - E_budget(0)| / scale for the values of :func:`globals_of`.
 
     E_budget = ``ebudget``; the scale is the largest max(|E_pot|, E_kin + E_mag + E_psi
-    (the declared physics' energies, with radiation's E_rad) + E_th when u is evolved) of any
-    row so far (a collapse's |E_pot| grows; u(rho) of
-    P(rho) gas has an arbitrary zero, so it is no scale).  The reference and the scale are
+    (the declared physics' energies, with radiation's E_rad) + E_int) of any row so far (a
+    collapse's |E_pot| grows), with E_int = sum m u the internal energy of the current state
+    (:meth:`starsph.eos.base.EquationOfState.internal_energy`: the evolved u, or (3/2) P/rho
+    and its like for P(rho) gas, whose work energy u(rho) in E has an arbitrary zero and so is
+    no scale; without E_int a static box of P(rho) gas would have a zero scale).  The reference and the scale are
     header entries (``ebudget0``, ``escale``), so a restart goes on checking against the
     run's start."""
     hdr = sim.state.header
     kinetic = glob["ekin"]
     for col in _declared_energies(sim.phys):    # emag, epsi, erad
         kinetic += glob[col]
-    scale = max(abs(glob["epot"]), kinetic + (glob["etherm"] if sim.phys.evolve_u else 0.0))
+    if sim.phys.evolve_u:
+        internal = glob["etherm"]
+    else:
+        p = sim.state.particles
+        internal = float(np.sum(p.m * sim.phys.eos.internal_energy(p.rho, p.u, p.pressure)))
+    scale = max(abs(glob["epot"]), kinetic + internal)
     if "ebudget0" not in hdr:
         hdr["ebudget0"] = glob["ebudget"]
     hdr["escale"] = max(float(hdr.get("escale", 0.0)), scale)
@@ -171,7 +177,7 @@ def check_health(sim, glob: dict) -> None:
         raise SimulationError(
             f"the energy budget (E_kin + E_th + E_mag + E_psi + E_pot of gas and sinks, "
             f"plus the booked accreted and dissipated energy) has drifted by {err:.3g} of "
-            f"its scale max(|E_pot|, E_kin + E_mag + E_psi + evolved E_th) at t = "
+            f"its scale max(|E_pot|, E_kin + E_mag + E_psi + E_int) at t = "
             f"{sim.state.time:.6g}, beyond numerics.max_energy_error = "
             f"{sim.phys.max_energy_error:g}: the integration has gone wrong (lower "
             "time.C_cour / time.C_force) or the limit is tighter than the timestepping "

@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 
-from ..eos import BAROTROPIC
 from ..physics import Physics
 from ..physics_registry import declarations
 from ..state import SimState
@@ -56,7 +55,7 @@ class Simulation:
         for key, value in phys.header().items():      # kept where the state has them
             state.header.setdefault(key, value)
         p = state.particles
-        if phys.ieos == BAROTROPIC and "temperature" not in p.features:
+        if phys.eos.temperature_field and "temperature" not in p.features:
             p.add_feature("temperature")
         if state.step == 0 and state.time == 0.0 and not np.any(p.alpha):
             p.alpha[:] = phys.alpha_init

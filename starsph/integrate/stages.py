@@ -21,8 +21,6 @@ import numpy as np
 
 from .. import constants
 from ..density import density_pass
-from ..eos import BAROTROPIC, eos_pass
-from ..eos.barotropic import barotropic_pass
 from ..forces import cullen_dehnen_update, force_pass
 from ..forces.force_loop import ForceParams, MHDArrays
 from ..physics_registry import BEFORE, INSTEAD, enabled
@@ -149,23 +147,16 @@ class Density(Stage):
 
 
 class Eos(Stage):
-    """Pressure and sound speed (eos/); the temperature of barotropic gas."""
+    """Pressure and sound speed from the run's EOS (:attr:`starsph.physics.Physics.eos`), and
+    the temperature where it is a snapshot field of every run (barotropic gas)."""
 
     name = "eos"
 
-    def __init__(self, phys, state):
-        self.baro = phys.barotropic_arrays if phys.ieos == BAROTROPIC else None
-        if self.baro is not None:
-            self.temperature_factor = (phys.mu * constants.m_H * state.units.uergg
-                                       / constants.k_B)
-
     def __call__(self, sim, ev):
-        p, phys = sim.state.particles, sim.phys
-        if self.baro is not None:
-            barotropic_pass(p.rho, p.pressure, p.cs, *self.baro)
-            np.multiply(p.pressure / p.rho, self.temperature_factor, out=p.temperature)
-        else:
-            eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
+        p, eos = sim.state.particles, sim.phys.eos
+        eos.update(p.rho, p.u, p.pressure, p.cs)
+        if eos.temperature_field:
+            p.temperature[:] = eos.temperature(p.rho, p.u, p.pressure)
 
 
 class ViscositySwitch(Stage):
@@ -268,7 +259,7 @@ def build_stages(sim) -> Stages:
     phys, n = sim.phys, sim.state.particles.n
     density = Density(n)
     forces = Forces(phys, n, sim.timestep.by_name["Courant/force"], sim.mhd)
-    stages = [Order(), density, Eos(phys, sim.state)]
+    stages = [Order(), density, Eos()]
     if phys.switch:
         stages.append(ViscositySwitch(density))
     stages += [NoGravity(), forces]

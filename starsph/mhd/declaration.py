@@ -70,4 +70,5 @@ DECLARATION = PhysicsDeclaration(
     name="mhd", section="starsph.mhd.config:MHDConfig", description="Magnetic fields (SPMHD)",
     section_after="output", fields=FIELDS, params=_params, check_run=_check_run,
     header=_header, attach=_attach, stages=_stages, evolved=_evolved,
-    ev_columns=EV_COLUMNS, energy_columns=("emag", "epsi"), ev_every_run=True)
+    ev_columns=EV_COLUMNS, energy_columns=("emag", "epsi"), ev_every_run=True,
+    restart_keys=("max_mean_hdivb",))

@@ -20,9 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import constants
 from ..config import FREQUENCY, LENGTH, MASS, TEMPERATURE, to_code
-from ..eos import ADIABATIC
 from ..ics.sphere import sphere_in_box, uniform_field_from_mass_to_flux, uniform_sphere
 from ..ics.turbulence import normalise_to_mach, normalise_to_virial, turbulent_velocities
 from ..particles import ParticleSet
@@ -76,7 +74,7 @@ def initial_conditions(cfg, phys) -> SimState:
         p.Bxyz[:] = (b0 * direction / np.linalg.norm(direction))[:, None]
     # u is read only by the adiabatic EOS (u = c_v T = c_s^2/(gamma - 1)): the medium is
     # hotter by the contrast (pressure balance)
-    p.u[:] = cs2 / (phys.gamma - 1.0) if phys.ieos == ADIABATIC else 1.5 * cs2
+    p.u[:] = cs2 / (phys.gamma - 1.0) if phys.evolve_u else 1.5 * cs2
     if prob.medium is not None:
         p.u[~cloud] *= prob.medium.density_contrast
     # the first n_cloud particles (iorig) are the cloud's: radiation.boundary.type medium
@@ -86,22 +84,17 @@ def initial_conditions(cfg, phys) -> SimState:
 
 #: Cloud temperature of the ideal gas when problem.temperature is null (Price & Bate 2009).
 DEFAULT_TEMPERATURE = 10.0
-#: Mean molecular weight of an adiabatic cloud without radiation (Phantom's gmw; with
-#: radiation it is radiation.mu).
-DEFAULT_MU = 2.381
 
 
 def isothermal_cs2(prob, phys, units) -> float:
     """The cloud's isothermal c_s^2 = P/rho in code units: the EOS's c_s0^2 (barotropic,
-    isothermal), or for the ideal gas k_B T/(mu m_H) at problem.temperature (10 K by
-    default) with mu = radiation.mu (or 2.381 without radiation)."""
-    if phys.ieos != ADIABATIC:
+    isothermal), or for the ideal gas (gamma - 1) c_v T = k_B T/(mu m_H) at
+    problem.temperature (10 K by default) with mu = eos.mu."""
+    if not phys.evolve_u:
         return phys.polyk
     T = (DEFAULT_TEMPERATURE if prob.temperature is None
          else float(to_code(prob.temperature, units, TEMPERATURE)))
-    if phys.radiation is not None:
-        return (phys.gamma - 1.0) * phys.radiation.gas.c_v * T
-    return constants.k_B * T / (DEFAULT_MU * constants.m_H) / float(units.uergg)
+    return (phys.gamma - 1.0) * phys.eos.c_v * T
 
 
 def angular_velocity(rotation, mass, radius, units) -> float:

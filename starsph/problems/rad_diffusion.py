@@ -62,7 +62,7 @@ def initial_conditions(cfg, phys) -> SimState:
     E = exact_energy_density(cfg, xyz, 0.0)
     p.xi[:] = E / q["rho"]
     setup = phys.radiation
-    p.u[:] = setup.gas.u((E / setup.a_rad) ** 0.25)          # gas at the radiation's T
+    p.u[:] = setup.gas.u_of_temperature((E / setup.a_rad) ** 0.25)          # gas at the radiation's T
     half = 0.5 * q["side"]
     return SimState(particles=p, box=Box((-half,) * 3, (half,) * 3))
 

@@ -37,8 +37,8 @@ PROBLEMS = (
     # t_end doubles the pulse's variance: sigma0^2 / (2 D), D = c / (3 kappa rho); 32 steps
     ProblemSpec(RadDiffusionProblem, "rad_diffusion", periodic=True,
                 check=check_radiation_test,
-                defaults={"eos": {"gamma": GAMMA_DEFAULT},
-                          "radiation": {"enabled": True, "mu": 0.6,
+                defaults={"eos": {"gamma": GAMMA_DEFAULT, "mu": 0.6},
+                          "radiation": {"enabled": True,
                                         "opacity": {"type": "constant", "kappa": "0.4 cm2/g"}},
                           "time": {"t_end": "1.25087e10 s", "dt_output": "3.127175e9 s",
                                    "dt_max": "3.90896875e8 s"},

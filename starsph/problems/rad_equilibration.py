@@ -43,7 +43,7 @@ def cgs_parameters(cfg) -> dict:
     kappa = float(to_code(rad.opacity.kappa, units, (2, -1, 0)) * units.udist ** 2 / units.umass)
     e_unit = units.umass / (units.udist * units.utime ** 2)
     return {"rho": to_code(cfg.problem.rho, units, DENSITY) * units.udens, "kappa": kappa,
-            "c_v": constants.k_B / ((cfg.eos.gamma - 1.0) * rad.mu * constants.m_H),
+            "c_v": constants.k_B / ((cfg.eos.gamma - 1.0) * cfg.eos.resolved_mu * constants.m_H),
             "e_gas": to_code(cfg.problem.e_gas, units, PRESSURE) * e_unit,
             "E_rad": to_code(cfg.problem.E_rad, units, PRESSURE) * e_unit}
 

@@ -55,8 +55,8 @@ def check_radiation_test(run) -> None:
 PROBLEMS = (
     ProblemSpec(RadEquilibrationProblem, "rad_equilibration", periodic=True,
                 check=check_radiation_test,
-                defaults={"eos": {"gamma": GAMMA_DEFAULT},
-                          "radiation": {"enabled": True, "mu": 0.6,
+                defaults={"eos": {"gamma": GAMMA_DEFAULT, "mu": 0.6},
+                          "radiation": {"enabled": True,
                                         "opacity": {"type": "constant", "kappa": "0.4 cm2/g"}},
                           "time": {"t_end": "1e-6 s", "dt_output": "1e-7 s",
                                    "dt_min_fraction": 1e-13},

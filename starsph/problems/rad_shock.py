@@ -70,7 +70,7 @@ def initial_conditions(cfg, phys) -> SimState:
     p = ParticleSet.from_arrays(xyz, mass, phys.hfact * dx)
     ax = np.abs(xyz[0])
     p.vxyz[0] = -np.sign(xyz[0]) * g["u"] * np.clip((g["half"] - ax) / g["ramp"], 0.0, 1.0)
-    p.u[:] = phys.radiation.gas.u(_kelvin(cfg.problem.temperature))
+    p.u[:] = phys.radiation.gas.u_of_temperature(_kelvin(cfg.problem.temperature))
     return SimState(particles=p, box=Box((-g["half"], -w, -w), (g["half"], w, w)))
 
 
@@ -83,7 +83,7 @@ def cgs_parameters(cfg) -> dict:
     prob = cfg.problem
     return {"rho1": to_code(prob.rho, units, DENSITY) * units.udens,
             "u": to_code(prob.velocity, units, VELOCITY) * units.uvel,
-            "T1": _kelvin(prob.temperature), "gamma": cfg.eos.gamma, "mu": cfg.radiation.mu,
+            "T1": _kelvin(prob.temperature), "gamma": cfg.eos.gamma, "mu": cfg.eos.resolved_mu,
             "kappa": float(to_code(cfg.radiation.opacity.kappa, units, (2, -1, 0))
                            * units.udist ** 2 / units.umass)}
 

@@ -56,12 +56,12 @@ def check_rad_shock(run) -> None:
 
 
 _DEFAULTS = {
-    "eos": {"gamma": GAMMA_DEFAULT},
+    "eos": {"gamma": GAMMA_DEFAULT, "mu": 0.6},
     # kappa = 3.1e-10 / 7.78e-10 cm2/g: kappa rho = 3.1e-10 /cm upstream (Ensman 1994)
     # the Picard iteration contracts by ~0.3 per iteration here: rtol 1e-4 stops about four
     # iterations before 1e-6 and eight before the default 1e-8, with E and u good to ~1e-4
     # (far below the shock's percent-level errors); every iterate conserves sum m (u + xi)
-    "radiation": {"enabled": True, "mu": 0.6, "dt_exchange": 0.1,
+    "radiation": {"enabled": True, "dt_exchange": 0.1,
                   "nonlinear": {"rtol": 1e-4},
                   "opacity": {"type": "constant", "kappa": "0.398457583547558 cm2/g"}},
     "time": {"t_end": "3.8e4 s", "dt_output": "3.8e3 s"},

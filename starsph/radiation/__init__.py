@@ -14,8 +14,9 @@ operator-split from the hydrodynamics (:mod:`.implicit`, run by :mod:`.stage`; t
 derivative stage): u is eliminated particle by particle, and the symmetric positive-definite
 system for E, laid out row by row in tree order on the CSR neighbour lists of
 :mod:`starsph.tree.neighbours`, is solved with a PETSc Krylov method (:mod:`.solver`).
-Opacities: :mod:`.opacity`; the ideal gas u = c_v T: :mod:`.gas`; the ``radiation:`` config
-section and its code-unit objects: :mod:`.config`.
+Opacities: :mod:`.opacity`; a and c in code units: :mod:`.constants`; the ``radiation:``
+config section and its code-unit objects: :mod:`.config`.  The gas, u = c_v T, is the run's
+EOS (:mod:`starsph.eos.ideal_gas`).
 
 The names below are imported on first use (PEP 562), so that the config section does not load
 Numba and PETSc with every configuration.
@@ -34,7 +35,7 @@ _EXPORTS = {
     "TableOpacity": "opacity", "OpacityRangeError": "opacity",
     "KrylovSettings": "solver", "RadiationSolveError": "solver", "solve_csr": "solver",
     "ImplicitFLD": "implicit", "RadiationStepReport": "implicit",
-    "IdealGas": "gas", "radiation_constants": "gas",
+    "radiation_constants": "constants",
     "RadiationConfig": "config", "RadiationSetup": "config", "build_radiation": "config",
 }
 

@@ -24,7 +24,7 @@ from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from ..config.quantity import DENSITY, LENGTH, TEMPERATURE, QuantityType, to_code
 from ..config.base import Density, PositiveLength, PositiveTemperature, _changed_keys, _Model
-from .gas import IdealGas, radiation_constants
+from .constants import radiation_constants
 from .opacity import BellLinOpacity, PowerLawOpacity, TableOpacity
 from .solver import KSP_TYPES, PC_TYPES, KrylovSettings
 
@@ -279,9 +279,6 @@ class RadiationConfig(_Model):
         "Substeps of radiation.mode explicit"))
     opacity: OpacityConfig = Field(default_factory=BellLinOpacityConfig, discriminator="type",
                                    description="Planck and Rosseland mean opacities")
-    mu: float = Field(2.381, gt=0, description=(
-        "Mean molecular weight of the ideal gas, c_v = k_B / ((eos.gamma - 1) mu m_H) (eos.mu "
-        "is the barotropic EOS's only)"))
     solver: SolverConfig = Field(default_factory=SolverConfig, description=(
         "PETSc Krylov solve of each Picard iteration"))
     nonlinear: NonlinearConfig = Field(default_factory=NonlinearConfig, description=(
@@ -365,7 +362,7 @@ class RadiationSetup:
     solver: KrylovSettings
     fallback_solver: Optional[KrylovSettings]
     nonlinear: NonlinearSettings
-    gas: IdealGas
+    gas: "IdealGas"                           # starsph.eos.ideal_gas
     a_rad: float
     c_light: float
     boundary: BoundarySettings
@@ -395,7 +392,7 @@ class RadiationSetup:
     def initial_xi(self, rho, u):
         """xi = E/rho = a T^4/rho at the start, T = initial.temperature or the gas's T(u)."""
         rho = np.asarray(rho, np.float64)
-        T = (self.gas.temperature(u) if self.initial_temperature is None
+        T = (self.gas.temperature_of_u(u) if self.initial_temperature is None
              else np.full(rho.shape, self.initial_temperature))
         return self.a_rad * T ** 4 / rho
 
@@ -433,6 +430,24 @@ def _check_eos(eos) -> None:
                          f"with the radiation as u = c_v T), not {eos.type}")
 
 
+def migrate_run(data: dict) -> None:
+    """A raw run config of an older version in today's keys: its ideal gas had its own
+    ``radiation.mu`` (written at its default 2.381 into every stored config, radiation or
+    not), which is now ``eos.mu``, the mean molecular weight of every EOS."""
+    rad = data.get("radiation")
+    if not isinstance(rad, dict) or "mu" not in rad:
+        return
+    mu = rad.pop("mu")
+    if not rad.get("enabled", False):
+        return                                  # it was read only by the radiation
+    eos = data.setdefault("eos", {})
+    if isinstance(eos, dict) and eos.get("mu") is None:
+        eos["mu"] = mu
+    elif isinstance(eos, dict) and eos["mu"] != mu:
+        raise ValueError(f"radiation.mu ({mu}) and eos.mu ({eos['mu']}) disagree: the mean "
+                         "molecular weight is eos.mu alone now; remove radiation.mu")
+
+
 def check_run(run) -> None:
     """Checks of a run's radiation section against its other sections (``run`` is a
     RunConfig with a ``radiation`` section); raises ValueError naming the keys."""
@@ -449,6 +464,7 @@ def build_radiation(section: RadiationConfig, units, eos) -> RadiationSetup:
     """Everything the radiation stage needs, in code units ``units`` (CodeUnits), from a
     validated ``radiation`` section and the run's ``eos`` section (EosConfig, whose gamma the
     ideal gas uses; it must be adiabatic)."""
+    from ..eos.ideal_gas import IdealGas
     _check_eos(eos)
     s = section.solver
     extra = (s.petsc_option_pairs(), s.reuse_preconditioner)
@@ -464,7 +480,7 @@ def build_radiation(section: RadiationConfig, units, eos) -> RadiationSetup:
         mode=section.mode, opacity=opacity_in_units(section.opacity, units), solver=solver,
         fallback_solver=fallback,
         nonlinear=NonlinearSettings(section.nonlinear.rtol, section.nonlinear.max_iterations),
-        gas=IdealGas.in_units(eos.gamma, section.mu, units), a_rad=a_rad, c_light=c_light,
+        gas=IdealGas.in_units(eos.gamma, eos.resolved_mu, units), a_rad=a_rad, c_light=c_light,
         boundary=boundary, radiation_force=section.radiation_force,
         initial_temperature=None if initial is None else _kelvin(initial),
         dt_exchange=section.dt_exchange, explicit_safety=section.explicit.safety,

@@ -41,6 +41,11 @@ def _params(cfg, units):
     return build_radiation(cfg.radiation, units, cfg.eos)
 
 
+def _migrate(data):
+    from .config import migrate_run
+    migrate_run(data)
+
+
 def _check_run(run):
     from .config import check_run
     check_run(run)
@@ -109,4 +114,6 @@ DECLARATION = PhysicsDeclaration(
     description="Radiation: flux-limited diffusion",
     fields=FIELDS, params=_params, check_run=_check_run, attach=_attach, split=True,
     stages=_stages, constraints=_constraints,
-    ev_columns=EV_COLUMNS, energy_columns=("erad",), budget_columns=("eboundary",))
+    ev_columns=EV_COLUMNS, energy_columns=("erad",), budget_columns=("eboundary",),
+    migrate=_migrate, restart_keys=("solver.rtol", "solver.atol", "solver.max_it", "nonlinear.rtol",
+                  "nonlinear.max_iterations"))

@@ -39,7 +39,6 @@ import math
 
 import numpy as np
 
-from ..eos import eos_pass
 from ..integrate.energy import book
 from ..integrate.errors import SimulationError
 from ..integrate.constraints import Constraint
@@ -101,7 +100,7 @@ class RadiationWork(Stage):
         u, xi = rad.solve_state(sim)
         E = p.rho * xi
         lam, _ = rad.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E,
-                                 rad.setup.gas.temperature(u), sim.period)
+                                 rad.setup.gas.temperature_of_u(u), sim.period)
         prad = lam * self.predicted(sim, E, lam)
         radiation_force_pass(k.kid, k.radkern, k.cnorm, *lists, p.xyz, p.h, p.m, p.rho,
                              p.omega, prad, sim.period, act, p.axyz)
@@ -165,7 +164,7 @@ class RadiationUpdate:
         s = self.setup
         if s.dt_exchange is None or p.n == 0:
             return math.inf
-        T = s.gas.temperature(p.u)
+        T = s.gas.temperature_of_u(p.u)
         rate = np.abs(s.c_light * s.opacity.planck(p.rho, T) * (p.rho * p.xi - s.a_rad * T ** 4))
         ok = rate > 0.0
         if self._held_from is not None:
@@ -236,7 +235,7 @@ class RadiationUpdate:
             # its held E: no exchange there, so its fictitious warm gas neither sets the
             # Picard iteration's convergence nor the opacity of the boundary particles
             u = u.copy()
-            u[held] = self.setup.gas.u(self.setup.boundary.temperature)
+            u[held] = self.setup.gas.u_of_temperature(self.setup.boundary.temperature)
         return u, xi
 
     def __call__(self, sim, dt: float) -> None:
@@ -283,7 +282,7 @@ class RadiationUpdate:
                  before - float(np.sum(p.m * (p.u + p.xi))) - report.work)
         self.report = report
         cs_before = p.cs.copy()
-        eos_pass(phys.ieos, phys.gamma, phys.polyk, p.rho, p.u, p.pressure, p.cs)
+        phys.eos.update(p.rho, p.u, p.pressure, p.cs)
         self.courant_after_update(sim, cs_before)
         self.derived_fields(sim, (offsets, nbrs))
         self.limit_step(sim)
@@ -293,7 +292,7 @@ class RadiationUpdate:
         (rho, u, xi), written into the snapshot fields (lambda needs |grad E|: the CSR
         ``lists`` (offsets, neighbours) of the current tree, built here when None)."""
         p, setup = sim.state.particles, self.setup
-        T = setup.gas.temperature(p.u)
+        T = setup.gas.temperature_of_u(p.u)
         p.temperature[:] = T
         E = p.rho * p.xi
         p.radiation_temperature[:] = (np.maximum(E, 0.0) / setup.a_rad) ** 0.25

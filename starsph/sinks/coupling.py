@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import sinks as sinklib
 from ..integrate.constraints import Constraint
-from ..integrate.energy import book, internal_energy, removed_gas_energy, specific_energy
+from ..integrate.energy import book, removed_gas_energy
 from ..integrate.stages import Stage, follow
 from ..units import Clock
 
@@ -179,7 +179,8 @@ class SinkCoupling(Stage):
             icand, neigh, p.xyz, v_sync, p.m, p.h, p.rho, p.divv, p.poten, sinks,
             rho_crit=self.par.rho_crit, r_acc=self.par.r_acc, r_crit=self.par.r_crit,
             pressure=p.pressure, B=p.Bxyz if phys.mhd else None,
-            u=internal_energy(p, phys) if self.par.thermal == "internal" else None,
+            u=(phys.eos.internal_energy(p.rho, p.u, p.pressure)
+               if self.par.thermal == "internal" else None),
             thermal=self.par.thermal, magnetic=self.par.magnetic, kernel=phys.kernel,
             period=period)
         iorig = int(p.iorig[icand])
@@ -234,7 +235,7 @@ class SinkCoupling(Stage):
         if phys.gravity:
             phi_gas = p.poten - self.poten_sinks if self.poten_sinks.shape[0] == p.n \
                 else p.poten
-        spec = specific_energy(p, phys)
+        spec = phys.eos.work_energy(p.rho, p.u)
         if phys.radiation is not None:          # its radiation energy m xi leaves erad too
             spec = spec + p.xi
         return removed_gas_energy(idx, p.xyz, p.vxyz, p.m, p.h, spec,
