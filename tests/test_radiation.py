@@ -232,6 +232,38 @@ def test_total_energy_is_conserved_to_the_solver_tolerance():
     assert abs(np.sum(p["m"] * (u1 + xi1)) - e0) < 1e-11 * e0
 
 
+def test_the_picard_stop_test_bounds_the_distance_to_the_fixed_point():
+    """The Picard iteration stops when its estimated error (the last change times
+    min(1, r/(1 - r)), r = max(0.3 r, ratio of the last two changes) from r = 1) is below tol.  On the closed box
+    above with a temperature-dependent opacity, at tol = 1e-4, 1e-5, 2e-6 and 1e-6 the answer
+    lies within tol of the fixed point (the same update iterated to 1e-13), never after more
+    iterations than stopping at a change below tol would take, and at one of them fewer."""
+    rng = np.random.default_rng(8)
+    n = 1200
+    p = static_particles(rng.random((3, n)), 1.0 / n, 1.0)
+    x = p["xyz"]
+    xi = 1.0 + 0.5 * np.sin(2 * np.pi * x[0]) * np.cos(2 * np.pi * x[1])
+    u = 2.0 + 0.5 * np.cos(2 * np.pi * x[2])
+    args = (0.05, p["offsets"], p["nbrs"], x, p["h"], p["m"], p["rho"], p["omega"], u, xi,
+            p["period"])
+
+    def update(tol):
+        return ImplicitFLD(PowerLawOpacity(3.0, 0.0, -1.0), c_v=1.0, a_rad=1e-1,
+                           c_light=10.0, kernel_info=KERNEL, tol=tol,
+                           solver=KrylovSettings(rtol=1e-14, max_it=2000)).step(*args)
+
+    u_ref, xi_ref, ref = update(1e-13)
+    saved = 0
+    for tol in (1e-4, 1e-5, 2e-6, 1e-6):
+        u1, xi1, rep = update(tol)
+        err = max(np.max(np.abs(u1 - u_ref) / u_ref), np.max(np.abs(xi1 - xi_ref) / xi_ref))
+        assert err < tol and rep.error < tol, (tol, err, rep.error)
+        plain = next(k for k, c in enumerate(ref.changes, 1) if c < tol)
+        assert rep.picard_iterations <= plain
+        saved += plain - rep.picard_iterations
+    assert saved >= 1
+
+
 # -- Turner & Stone (2001) equilibration -----------------------------------------------------------
 
 @pytest.mark.parametrize("e_gas", [1e10, 1e2])

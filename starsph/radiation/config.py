@@ -202,8 +202,9 @@ class NonlinearConfig(_Model):
     """The Picard iteration over the linearised a T^4, the limiter and the opacities."""
 
     rtol: float = Field(1e-8, gt=0, lt=1, description=(
-        "Stop when E and u both change by less than this (relative, every particle) in one "
-        "Picard iteration"))
+        "Stop when the estimated error of E and u (relative, every particle) is below this: the "
+        "last Picard change times min(1, r/(1 - r)), r = max(0.3 r, ratio of the last two "
+        "changes) from r = 1"))
     max_iterations: int = Field(50, gt=0, description=(
         "Picard iterations before the step is refused (RadiationSolveError)"))
 
@@ -341,7 +342,7 @@ class RadiationConfig(_Model):
 # ----------------------------------------------------------------------------- code units
 @dataclass(frozen=True)
 class NonlinearSettings:
-    """Picard iteration: relative change ``rtol``, at most ``max_iterations``."""
+    """Picard iteration: estimated relative error ``rtol``, at most ``max_iterations``."""
     rtol: float = 1e-8
     max_iterations: int = 50
 

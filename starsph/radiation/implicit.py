@@ -17,9 +17,15 @@ sum m (u + xi) exactly.  The quartic a T^4(u) is linearised about the current it
 quartic) and leaves a symmetric, diagonally dominant, positive-definite system for E.  Each Picard
 iteration (over the linearisation, lambda and kappa) solves that system for the correction to
 the current iterate, so the Krylov tolerance applies to the change and not to E itself (where
-E >> rho u, an error of rtol in E would be a large error in u); it stops at a relative change
-below ``tol`` in both E and u, when it is the backward-Euler solution of the nonlinear
-equations.
+E >> rho u, an error of rtol in E would be a large error in u).  The iteration converges
+linearly, and it stops when the estimated distance to its fixed point (the backward-Euler
+solution of the nonlinear equations) is below ``tol`` relative in both E and u: the last
+relative change times min(1, r/(1 - r)) (for a contraction with rate r the error is at most
+r/(1 - r) times the last change), with the rate estimated as in the nonlinear solves of
+SUNDIALS' CVODE (Hindmarsh et al. 2005, ACM TOMS 31, 363): r = 1 before the second
+iteration, then r = max(0.3 r, ratio of the last two changes), so that one fast step after
+the large first correction does not pass for the rate; on the first iteration the error is
+the change itself.
 """
 from __future__ import annotations
 
@@ -107,6 +113,7 @@ class RadiationStepReport:
     krylov_iterations: list = field(default_factory=list)
     residual: float = 0.0           # the last Krylov solve's final residual norm
     change: float = 0.0             # the last Picard iteration's relative change
+    error: float = 0.0              # its estimated distance to the fixed point (stop test)
     work: float = 0.0               # energy the work of the radiation pressure took from E
     changes: list = field(default_factory=list)    # the relative change of each iteration
 
@@ -178,6 +185,7 @@ class ImplicitFLD:
         values, res = np.empty(nbrs.shape[0]), np.empty(m.shape[0])
         report = RadiationStepReport()
         krylov = KrylovSolver(offsets, nbrs, self.solver)   # one pattern for every iteration
+        rate = 1.0
         for it in range(1, self.max_iterations + 1):
             T_k = u_k / cv
             kp = self.opacity.planck(rho, T_k)
@@ -206,15 +214,22 @@ class ImplicitFLD:
             change = max(np.max(np.abs(E_new - E_k) / np.abs(E_new)),
                          np.max(np.abs(u_new - u_k) / u_new))
             E_k, u_k = E_new, u_new
+            error = change
+            if report.changes:                  # the damped rate estimate (docstring)
+                rate = max(0.3 * rate, change / report.changes[-1])
+                if rate < 1.0:
+                    error = change * min(1.0, rate / (1.0 - rate))
             report.picard_iterations, report.change = it, float(change)
+            report.error = float(error)
             report.changes.append(float(change))
-            if change < self.tol:
+            if error < self.tol:
                 break
         else:
             krylov.close()
             raise RadiationSolveError(
                 f"radiation: the Picard iteration did not converge in {self.max_iterations} "
-                f"iterations (relative change {report.change:.3e} > tol {self.tol:.1e}); raise "
+                f"iterations (relative change {report.change:.3e}, estimated error "
+                f"{report.error:.3e} > tol {self.tol:.1e}); raise "
                 "radiation.max_iterations or shorten the timestep")
         krylov.close()
         if np.any(E_k <= 0.0) or not np.all(np.isfinite(E_k)):
