@@ -521,10 +521,6 @@ class Barotropic(EquationOfState):
     def work_energy(self, rho, u):
         return barotropic_work_energy(rho, self.rho_breaks, self.gammas, self.Ks, self.form)
 
-    def describe(self) -> dict:
-        return {**super().describe(), "form": self.form, "rho_breaks": self.rho_breaks.tolist(),
-                "gammas": self.gammas.tolist()}
-
 
 def barotropic_preset(name: str, units: CodeUnits, **overrides) -> BarotropicTable:
     """Shorthand for :meth:`BarotropicTable.from_preset`."""

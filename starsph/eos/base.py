@@ -64,7 +64,3 @@ class EquationOfState:
     def work_energy(self, rho, u):
         """Specific energy of each particle that enters the total energy (code units)."""
         raise NotImplementedError
-
-    def describe(self) -> dict:
-        """A plain-dict summary for logs and provenance."""
-        return {"type": type(self).__name__, "ieos": self.ieos, "mu": self.mu}

@@ -69,6 +69,3 @@ class IdealGas(EquationOfState):
 
     def work_energy(self, rho, u):
         return u
-
-    def describe(self) -> dict:
-        return {**super().describe(), "gamma": self.gamma, "c_v": self.c_v}

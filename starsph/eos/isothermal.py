@@ -44,6 +44,3 @@ class Isothermal(EquationOfState):
 
     def work_energy(self, rho, u):
         return isothermal_work_energy(rho, self.polyk)
-
-    def describe(self) -> dict:
-        return {**super().describe(), "cs2": self.polyk}
