@@ -17,7 +17,6 @@ from starsph.radiation import (BellLinOpacity, ConstantOpacity, ImplicitFLD, Kry
                                PowerLawOpacity, RadiationSolveError, eddington_factor,
                                flux_limiter, solve_csr)
 from starsph.radiation.config import SolverConfig
-from starsph.radiation.implicit import _assemble
 from starsph.radiation.solver import KrylovSolver
 from starsph.tree import build_tree, morton_order, update_node_h
 from starsph.tree.neighbours import neighbour_lists
@@ -45,6 +44,13 @@ def static_particles(xyz, m, box):
     offsets, nbrs = neighbour_lists(tree, xyz, h, period, KERNEL.radkern)
     return dict(xyz=xyz, m=m, h=h, rho=rho, omega=omega, period=period, offsets=offsets,
                 nbrs=nbrs)
+
+
+def geometry(p):
+    """The implicit update's pair weights of the particles ``p`` (static_particles)."""
+    fld = ImplicitFLD(ConstantOpacity(1.0), 1.0, 1.0, 1.0, KERNEL)
+    return fld.geometry(p["offsets"], p["nbrs"], p["xyz"], p["h"], p["m"], p["rho"],
+                        p["omega"], p["period"])
 
 
 def cubic_lattice(nside, box=1.0, rho0=1.0):
@@ -87,8 +93,7 @@ def random_system(seed=3, n=1500):
     D = rng.uniform(0.5, 2.0, n)
     values = np.empty(p["nbrs"].size)
     diag = p["m"] / p["rho"] * rng.uniform(1.0, 2.0, n)
-    _assemble(KERNEL.kid, KERNEL.radkern, KERNEL.cnorm, p["offsets"], p["nbrs"], p["xyz"],
-              p["h"], p["m"], p["rho"], D, p["period"], 1e-2, diag, values)
+    geometry(p).assemble(D, 1e-2, diag, values)
     A = sp.csr_matrix((values, p["nbrs"], p["offsets"]), shape=(n, n))
     return p, values, A, rng.random(n)
 
@@ -127,8 +132,7 @@ def jittered_lattice_system(nside, dt, seed=5):
     p = static_particles(xyz, 1.0 / xyz.shape[1], 1.0)
     n = p["m"].size
     values = np.empty(p["nbrs"].size)
-    _assemble(KERNEL.kid, KERNEL.radkern, KERNEL.cnorm, p["offsets"], p["nbrs"], p["xyz"],
-              p["h"], p["m"], p["rho"], np.ones(n), p["period"], dt, p["m"] / p["rho"], values)
+    geometry(p).assemble(np.ones(n), dt, p["m"] / p["rho"], values)
     A = sp.csr_matrix((values, p["nbrs"], p["offsets"]), shape=(n, n))
     return p, values, A, rng.random(n)
 
@@ -262,6 +266,39 @@ def test_the_picard_stop_test_bounds_the_distance_to_the_fixed_point():
         assert rep.picard_iterations <= plain
         saved += plain - rep.picard_iterations
     assert saved >= 1
+
+
+def test_inexact_picard_keeps_the_answer_and_the_energy_with_fewer_krylov_iterations():
+    """Inexact Picard (radiation.nonlinear.forcing): the corrections the stop test is not
+    expected to accept are solved to 1e-2 only, the last to the Krylov rtol.  On the closed
+    box above at tol 1e-6 the answer still lies within tol of the fixed point (the update
+    iterated to 1e-13; measured 2e-9 from the exact-solve answer), sum m (u + xi) is kept to
+    round-off (1e-13 asserted; measured 1.5e-16), the Picard count is that of exact solves
+    and the Krylov iterations summed over the update are at most half of theirs (measured 26
+    against 66)."""
+    rng = np.random.default_rng(8)
+    n = 1200
+    p = static_particles(rng.random((3, n)), 1.0 / n, 1.0)
+    x = p["xyz"]
+    xi = 1.0 + 0.5 * np.sin(2 * np.pi * x[0]) * np.cos(2 * np.pi * x[1])
+    u = 2.0 + 0.5 * np.cos(2 * np.pi * x[2])
+    args = (0.05, p["offsets"], p["nbrs"], x, p["h"], p["m"], p["rho"], p["omega"], u, xi,
+            p["period"])
+
+    def update(tol, forcing, rtol=1e-10):
+        return ImplicitFLD(PowerLawOpacity(3.0, 0.0, -1.0), c_v=1.0, a_rad=1e-1,
+                           c_light=10.0, kernel_info=KERNEL, tol=tol, forcing=forcing,
+                           solver=KrylovSettings(rtol=rtol, max_it=2000)).step(*args)
+
+    u_ref, xi_ref, _ = update(1e-13, 0.0, rtol=1e-14)
+    e0 = np.sum(p["m"] * (u + xi))
+    (_, _, exact), (u1, xi1, inexact) = update(1e-6, 0.0), update(1e-6, 1e-2)
+    err = max(np.max(np.abs(u1 - u_ref) / u_ref), np.max(np.abs(xi1 - xi_ref) / xi_ref))
+    assert err < 1e-6 and inexact.error < 1e-6
+    assert abs(np.sum(p["m"] * (u1 + xi1)) - e0) < 1e-13 * e0
+    assert inexact.picard_iterations == exact.picard_iterations
+    assert sum(inexact.krylov_iterations) <= 0.5 * sum(exact.krylov_iterations)
+    assert inexact.krylov_iterations[-1] >= exact.krylov_iterations[-1] - 1   # the last: rtol
 
 
 # -- Turner & Stone (2001) equilibration -----------------------------------------------------------

@@ -22,6 +22,7 @@ from starsph.radiation import solver
 from starsph.radiation.config import (RadiationConfig, build_radiation, check_run,
                                       _petsc_names)
 from starsph.eos import IdealGas
+from starsph.kernels import kernel_info
 from starsph.radiation.constants import radiation_constants
 from starsph.radiation.opacity import (BellLinOpacity, OpacityRangeError, PowerLawOpacity,
                                        TableOpacity)
@@ -69,14 +70,18 @@ def example_columns():
 
 def test_defaults_validate_and_build():
     """The default section validates, is off, and builds Bell & Lin, CG/ICC with a GMRES
-    retry, and the Picard settings of ImplicitFLD."""
+    retry (the preconditioner kept over the Picard iterations), and the Picard settings
+    of ImplicitFLD."""
     cfg = RadiationConfig()
     assert not cfg.enabled and cfg.opacity.type == "bell_lin"
     setup = build_radiation(cfg, PC_MSUN, schema.EosConfig())
     assert isinstance(setup.opacity, BellLinOpacity)
-    assert setup.solver == solver.KrylovSettings("cg", "icc", 1e-10, 1e-50, 500)
+    assert setup.solver == solver.KrylovSettings("cg", "icc", 1e-10, 1e-50, 500, reuse_pc=True)
     assert setup.fallback_solver.ksp_type == "gmres"
-    assert (setup.nonlinear.rtol, setup.nonlinear.max_iterations) == (1e-8, 50)
+    nl = setup.nonlinear
+    assert (nl.rtol, nl.max_iterations, nl.forcing) == (1e-8, 50, 1e-2)
+    fld = setup.implicit_fld(kernel_info("cubic"))
+    assert (fld.tol, fld.max_iterations, fld.forcing) == (1e-8, 50, 1e-2)
     assert setup.boundary.type == "none" and setup.initial_temperature is None
 
 

@@ -73,8 +73,10 @@ def force(s, prad, active=None):
 
 
 def limiter(s, kappa, E):
-    lam, _ = fld(kappa).limiter(s["offsets"], s["nbrs"], s["xyz"], s["h"], s["m"], s["rho"],
-                                s["omega"], E, np.ones_like(E), s["period"])
+    f = fld(kappa)
+    geometry = f.geometry(s["offsets"], s["nbrs"], s["xyz"], s["h"], s["m"], s["rho"],
+                          s["omega"], s["period"], coupling=False)
+    lam, _ = f.limiter(geometry, s["rho"], E, np.ones_like(E))
     return lam
 
 
@@ -319,3 +321,18 @@ def test_the_step_resolves_the_radiation_pressure_sound_speed():
     off = np.max(np.abs(np.array([0.5 * math.pi, 1.5 * math.pi]) / zeros / omega - 1.0))
     assert off < 1e-2
     assert np.max(np.abs(err)) < 5e-2
+
+
+def test_the_update_takes_the_lists_of_the_force_stage(monkeypatch):
+    """One global step with the radiation force builds the CSR neighbour lists once: the force
+    stage of the step's evaluation builds them, and the implicit update after it and its
+    snapshot fields (lambda, kappa) take the same lists, at the positions of that evaluation."""
+    import starsph.tree.neighbours as neighbours
+    sim, *_ = wave_simulation()
+    build = neighbours.neighbour_lists
+    calls = []
+    monkeypatch.setattr(neighbours, "neighbour_lists",
+                        lambda *args: calls.append(1) or build(*args))
+    sim.step(sim.state.dt_next)
+    assert len(calls) == 1
+    assert sim.radiation.report.picard_iterations >= 1

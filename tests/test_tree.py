@@ -493,3 +493,31 @@ def test_take_particles_is_fancy_indexing():
     keep = np.flatnonzero(rng.random(1000) < 0.7)          # removal into sinks: fewer rows
     a = rng.normal(size=(3, 1000))
     assert np.array_equal(take_particles(a, keep), a[:, keep])
+
+
+def test_the_list_cache_rebuilds_only_for_a_changed_state():
+    """ListCache returns the lists of the last state asked for without a rebuild when the
+    tree, positions, smoothing lengths, box and kernel radius are the same (also as copies),
+    and lists equal to a fresh build when a smoothing length or the kernel radius changed."""
+    from starsph.tree.neighbours import ListCache, neighbour_lists
+    rng = np.random.default_rng(4)
+    n = 800
+    xyz = rng.random((3, n))
+    period = np.ones(3)
+    perm, keys = morton_order(xyz, np.zeros(3), period)
+    xyz = np.ascontiguousarray(xyz[:, perm])
+    h = np.full(n, 1.2 * n ** (-1 / 3))
+    tree = build_tree(keys, xyz, h, np.full(n, 1.0 / n), 16)
+    cache = ListCache()
+    first = cache.lists(tree, xyz, h, period, 2.0)
+    assert cache.lists(tree, xyz.copy(), h.copy(), period, 2.0) is first
+    fresh = neighbour_lists(tree, xyz, h, period, 2.0)
+    assert all(np.array_equal(a, b) for a, b in zip(first, fresh))
+    h2 = h.copy()
+    h2[0] *= 1.5
+    update_node_h(tree, h2)
+    second = cache.lists(tree, xyz, h2, period, 2.0)
+    assert second is not first
+    assert all(np.array_equal(a, b) for a, b in zip(second, neighbour_lists(tree, xyz, h2,
+                                                                            period, 2.0)))
+    assert cache.lists(tree, xyz, h2, period, 1.5) is not second        # the kernel radius

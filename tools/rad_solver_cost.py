@@ -59,6 +59,7 @@ GAMG = ("cg", "gamg")
 OPTIONS = {
     "cg/jacobi": ("cg", "jacobi", (), False),
     "cg/icc": ("cg", "icc", (), False),
+    "cg/icc reuse": ("cg", "icc", (), True),
     "cg/bjacobi+icc": ("cg", "bjacobi", (("sub_pc_type", "icc"),), False),
     "cg/gamg": (*GAMG, (), False),
     "cg/gamg reuse-interp": (*GAMG, (("pc_gamg_reuse_interpolation", "true"),), False),
@@ -204,7 +205,8 @@ def main(argv=None) -> int:
     units = cfg.units.code_units()
     state = (f"t = {sim.state.time * units.utime / 3.15576e13:.4f} Myr after {blocks} blocks "
              f"({t_evolve:.0f} s), rho_max = {p.rho.max() * units.udens:.2e} g/cm3")
-    print(f"# N = {a.n} cloud particles, {p.n} in all; {state}", flush=True)
+    print(f"# N = {a.n} cloud particles, {p.n} in all; {state}; Picard forcing "
+          f"{sim.phys.radiation.nonlinear.forcing:g}", flush=True)
     t_hydro = hydro_time(sim, a.repeat)
     args, fixed, t_lists, lists = update_args(sim)
     nnz = lists[1].shape[0]
@@ -245,6 +247,7 @@ def main(argv=None) -> int:
         kry = rep.krylov_iterations
         t_update = wall + t_lists
         row = dict(n=a.n, n_all=p.n, state=state, option=name, rtol=a.rtol,
+                   forcing=sim.phys.radiation.nonlinear.forcing,
                    krylov=kry, picard=rep.picard_iterations, changes=rep.changes,
                    ms_update=1e3 * t_update, ms_step=1e3 * wall, ms_lists=1e3 * t_lists,
                    ms_ksp=1e3 * t_ksp, ms_pcsetup=1e3 * t_pc, ms_hydro=1e3 * t_hydro,

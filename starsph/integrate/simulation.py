@@ -21,6 +21,7 @@ import numpy as np
 from ..physics import Physics
 from ..physics_registry import declarations
 from ..state import SimState
+from ..tree.neighbours import ListCache
 from . import diagnostics
 from .block_step import BlockStepper
 from .constraints import Timestep
@@ -50,6 +51,7 @@ class Simulation:
                              else math.inf)
         self.timers = dict.fromkeys(PHASES, 0.0)
         self.tree = None
+        self._lists = ListCache()
         self.active = None      # None: every particle active (global steps)
         self.updates = 0        # particle force evaluations so far (cost measure)
         for key, value in phys.header().items():      # kept where the state has them
@@ -98,6 +100,15 @@ class Simulation:
         ev = Evaluation(step_lengths or uniform_steps(dt_switch), list(extras))
         self.stages.run(self, ev)
         return ev.carried
+
+    def neighbour_lists(self):
+        """The CSR neighbour lists (:mod:`starsph.tree.neighbours`) of the current tree,
+        positions and smoothing lengths, built once for each such state (the tree is built
+        first if there is none)."""
+        if self.tree is None:
+            self.order()
+        p = self.state.particles
+        return self._lists.lists(self.tree, p.xyz, p.h, self.period, self.phys.kinfo.radkern)
 
     def order(self, extras=()):
         """Only the first stage: wrap, Morton order, tree."""

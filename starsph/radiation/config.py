@@ -143,15 +143,18 @@ class SolverConfig(_Model):
         "(gamg: 8 to 10 at every N, but its set-up costs as much as the iterations it saves; "
         "docs/radiation.md, 'Cost of the implicit update')"))
     rtol: float = Field(1e-10, gt=0, lt=1, description=(
-        "Relative tolerance on the residual of each Picard correction (so on the change of E, "
-        "not on E)"))
+        "Relative tolerance on the residual of the Picard correction that ends the iteration "
+        "(the others: radiation.nonlinear.forcing), so on the change of E, not on E; the "
+        "system is scaled by E, so that its norm is of each particle's relative change"))
     atol: float = Field(1e-50, ge=0, description=(
         "Absolute tolerance on that residual's norm (code units of volume x energy density)"))
     max_it: int = Field(500, gt=0, description="Iteration limit of one Krylov solve")
-    reuse_preconditioner: bool = Field(False, description=(
+    reuse_preconditioner: bool = Field(True, description=(
         "Keep the preconditioner set up for an update's first Picard iteration for its later "
         "ones (their matrices differ only by the lagged limiter, opacities and linearisation): "
-        "saves gamg's set-up; CG still converges to the solution of each iteration's matrix"))
+        "saves the set-up (icc: the same CG iterations in the 30 000-particle cloud; gamg: "
+        "most of its cost); CG still converges to the solution of each iteration's matrix, and "
+        "a solve that fails with the kept preconditioner is redone with a fresh one"))
     petsc_options: dict[str, Union[str, float, int, bool]] = Field(
         default_factory=dict, description=(
             "Further PETSc options of the solve, names without the leading '-' (PETSc's manual "
@@ -207,6 +210,14 @@ class NonlinearConfig(_Model):
         "changes) from r = 1"))
     max_iterations: int = Field(50, gt=0, description=(
         "Picard iterations before the step is refused (RadiationSolveError)"))
+    forcing: float = Field(1e-2, ge=0, lt=1, description=(
+        "Krylov relative tolerance of the Picard corrections the stop test is not expected to "
+        "accept (inexact Picard, as the forcing term of inexact Newton methods: Dembo, "
+        "Eisenstat & Steihaug 1982): a correction needs no more accuracy than the iteration's "
+        "own contraction (0.02 to 0.06 per iteration in the cloud); the correction that ends "
+        "the iteration is always solved to radiation.solver.rtol, so the result and the energy "
+        "conservation are those of solving every correction to it; 0 solves every correction "
+        "to rtol"))
 
 
 class BoundaryConfig(_Model):
@@ -342,9 +353,11 @@ class RadiationConfig(_Model):
 # ----------------------------------------------------------------------------- code units
 @dataclass(frozen=True)
 class NonlinearSettings:
-    """Picard iteration: estimated relative error ``rtol``, at most ``max_iterations``."""
+    """Picard iteration: estimated relative error ``rtol``, at most ``max_iterations``, the
+    Krylov tolerance ``forcing`` of the corrections before the last."""
     rtol: float = 1e-8
     max_iterations: int = 50
+    forcing: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -388,7 +401,8 @@ class RadiationSetup:
         from .implicit import ImplicitFLD
         return ImplicitFLD(self.opacity, self.gas.c_v, self.a_rad, self.c_light, kernel_info,
                            solver=self.solver if solver is None else solver,
-                           tol=self.nonlinear.rtol, max_iterations=self.nonlinear.max_iterations)
+                           tol=self.nonlinear.rtol, max_iterations=self.nonlinear.max_iterations,
+                           forcing=self.nonlinear.forcing)
 
     def initial_xi(self, rho, u):
         """xi = E/rho = a T^4/rho at the start, T = initial.temperature or the gas's T(u)."""
@@ -480,7 +494,8 @@ def build_radiation(section: RadiationConfig, units, eos) -> RadiationSetup:
     return RadiationSetup(
         mode=section.mode, opacity=opacity_in_units(section.opacity, units), solver=solver,
         fallback_solver=fallback,
-        nonlinear=NonlinearSettings(section.nonlinear.rtol, section.nonlinear.max_iterations),
+        nonlinear=NonlinearSettings(section.nonlinear.rtol, section.nonlinear.max_iterations,
+                                    section.nonlinear.forcing),
         gas=IdealGas.in_units(eos.gamma, eos.resolved_mu, units), a_rad=a_rad, c_light=c_light,
         boundary=boundary, radiation_force=section.radiation_force,
         initial_temperature=None if initial is None else _kelvin(initial),

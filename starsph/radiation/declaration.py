@@ -116,4 +116,4 @@ DECLARATION = PhysicsDeclaration(
     stages=_stages, constraints=_constraints,
     ev_columns=EV_COLUMNS, energy_columns=("erad",), budget_columns=("eboundary",),
     migrate=_migrate, restart_keys=("solver.rtol", "solver.atol", "solver.max_it", "nonlinear.rtol",
-                  "nonlinear.max_iterations"))
+                  "nonlinear.max_iterations", "nonlinear.forcing"))

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .implicit import ImplicitFLD, RadiationStepReport, _assemble, _residual
+from .implicit import ImplicitFLD, RadiationStepReport, _residual
 from .solver import RadiationSolveError
 
 
@@ -60,6 +60,7 @@ class ExplicitFLD(ImplicitFLD):
         vol = m / rho
         E, u = rho * np.asarray(xi, np.float64), np.array(u, np.float64)
         values, flux = np.empty(nbrs.shape[0]), np.empty(n)
+        geometry = self.geometry(offsets, nbrs, xyz, h, m, rho, omega, period)
         zero = np.zeros(n)
         report = RadiationStepReport()
         done, work = 0.0, 0.0
@@ -72,9 +73,8 @@ class ExplicitFLD(ImplicitFLD):
                     "use radiation.mode implicit, or raise radiation.explicit.max_substeps")
             T = u / cv
             kp = self.opacity.planck(rho, T)
-            lam, kr_rho = self.limiter(offsets, nbrs, xyz, h, m, rho, omega, E, T, period)
-            _assemble(self.kid, self.radkern, self.cnorm, offsets, nbrs, xyz, h, m, rho,
-                      c * lam / kr_rho, period, 1.0, zero, values)     # diagonal: sum|K_ij|
+            lam, kr_rho = self.limiter(geometry, rho, E, T)
+            geometry.assemble(c * lam / kr_rho, 1.0, zero, values)    # diagonal: sum|K_ij|
             _residual(offsets, nbrs, values, E, zero, flux)       # sum_j K_ij (E_i - E_j)
             bound = float(np.max(2.0 * values[diagonal] / vol))
             sub = dt - done if bound == 0.0 else min(2.0 * self.safety / bound, dt - done)

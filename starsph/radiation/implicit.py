@@ -17,8 +17,19 @@ sum m (u + xi) exactly.  The quartic a T^4(u) is linearised about the current it
 quartic) and leaves a symmetric, diagonally dominant, positive-definite system for E.  Each Picard
 iteration (over the linearisation, lambda and kappa) solves that system for the correction to
 the current iterate, so the Krylov tolerance applies to the change and not to E itself (where
-E >> rho u, an error of rtol in E would be a large error in u).  The iteration converges
-linearly, and it stops when the estimated distance to its fixed point (the backward-Euler
+E >> rho u, an error of rtol in E would be a large error in u); the system is scaled by E
+(S A S z = S r, S = diag(E)/max E), so that the Krylov norm is of each particle's relative
+change.  The iteration is inexact Picard, after the forcing terms of inexact Newton methods
+(Dembo, Eisenstat & Steihaug 1982, SIAM J. Numer. Anal. 19, 400): a correction the stop test
+is not expected to accept (from the estimated rate) is solved only to ``forcing``
+(``radiation.nonlinear.forcing``, 1e-2), below the iteration's own contraction, since what it
+leaves in the iterate the next iteration removes; the correction that ends the iteration is
+always solved to the Krylov ``rtol`` (a loose one the stop test accepts is finished from where
+it stopped): the result agrees with that of solving every correction to ``rtol`` within
+the Picard tolerance, and sum m (u + xi), which the update conserves only as far as its last
+linear system is solved (the sum of that residual is the energy error), is kept as well.
+The pair weights of the operators are computed once per update (:class:`PairGeometry`).
+The iteration converges linearly, and it stops when the estimated distance to its fixed point (the backward-Euler
 solution of the nonlinear equations) is below ``tol`` relative in both E and u: the last
 relative change times min(1, r/(1 - r)) (for a contraction with rate r the error is at most
 r/(1 - r) times the last change), with the rate estimated as in the nonlinear solves of
@@ -29,6 +40,7 @@ the change itself.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,33 +63,54 @@ def _dwdr(kid, radkern, cnorm, r, h):
 
 
 @njit(parallel=True, cache=True)
-def _gradient_norm(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, omega, E, period, out):
-    """|grad E|_i = |1/(Omega_i rho_i) sum_j m_j (E_j - E_i) grad_i W_ij(h_i)| (Price 2012,
-    JCP 231, 759, eq. 79 form)."""
+def _pair_weights(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, omega, period,
+                  with_coupling, grad, coupling):
+    """The weights of the two SPH operators on the CSR pairs (the self pair: 0):
+    grad[:, k] = m_j grad_i W_ij(h_i) / (Omega_i rho_i) and, ``with_coupling``,
+    coupling[k] = V_i V_j Fbar_ij / r_ij with Fbar = (F(h_i) + F(h_j)) / 2, F = dW/dr (<= 0)."""
     n = xyz.shape[1]
     for i in prange(n):
-        gx = gy = gz = 0.0
+        vi = m[i] / rho[i]
+        norm = 1.0 / (omega[i] * rho[i])
         for k in range(offsets[i], offsets[i + 1]):
             j = nbrs[k]
+            grad[0, k] = grad[1, k] = grad[2, k] = 0.0
+            if with_coupling:
+                coupling[k] = 0.0
             if j == i:
                 continue
             dx, dy, dz, r = separation(xyz, i, j, period)
             if r == 0.0:
                 continue
-            w = m[j] * (E[j] - E[i]) * _dwdr(kid, radkern, cnorm, r, h[i]) / r
-            gx += w * dx
-            gy += w * dy
-            gz += w * dz
-        out[i] = np.sqrt(gx * gx + gy * gy + gz * gz) / (omega[i] * rho[i])
+            fi = _dwdr(kid, radkern, cnorm, r, h[i])
+            w = m[j] * fi / r * norm
+            grad[0, k] = w * dx
+            grad[1, k] = w * dy
+            grad[2, k] = w * dz
+            if with_coupling:
+                fbar = 0.5 * (fi + _dwdr(kid, radkern, cnorm, r, h[j]))
+                coupling[k] = vi * (m[j] / rho[j]) * fbar / r
 
 
 @njit(parallel=True, cache=True)
-def _assemble(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, D, period, dt, diag,
-              values):
-    """Matrix values on the CSR pattern: off-diagonal dt K_ij, diagonal diag_i + dt sum|K_ij|."""
-    n = xyz.shape[1]
-    for i in prange(n):
-        vi = m[i] / rho[i]
+def _gradient_norm(offsets, nbrs, grad, E, out):
+    """|grad E|_i = |1/(Omega_i rho_i) sum_j m_j (E_j - E_i) grad_i W_ij(h_i)| (Price 2012,
+    JCP 231, 759, eq. 79 form) on the pair weights of :func:`_pair_weights`."""
+    for i in prange(offsets.shape[0] - 1):
+        gx = gy = gz = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            dE = E[nbrs[k]] - E[i]
+            gx += dE * grad[0, k]
+            gy += dE * grad[1, k]
+            gz += dE * grad[2, k]
+        out[i] = np.sqrt(gx * gx + gy * gy + gz * gz)
+
+
+@njit(parallel=True, cache=True)
+def _assemble(offsets, nbrs, coupling, D, dt, diag, values):
+    """Matrix values on the CSR pattern: off-diagonal dt K_ij = dt coupling_ij (D_i + D_j),
+    diagonal diag_i + dt sum|K_ij|."""
+    for i in prange(offsets.shape[0] - 1):
         dsum = 0.0
         kself = -1
         for k in range(offsets[i], offsets[i + 1]):
@@ -85,15 +118,41 @@ def _assemble(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, D, period, dt,
             if j == i:
                 kself = k
                 continue
-            dx, dy, dz, r = separation(xyz, i, j, period)
-            kij = 0.0
-            if r > 0.0:
-                fbar = 0.5 * (_dwdr(kid, radkern, cnorm, r, h[i])
-                              + _dwdr(kid, radkern, cnorm, r, h[j]))
-                kij = vi * (m[j] / rho[j]) * (D[i] + D[j]) * fbar / r
-            values[k] = dt * kij
-            dsum -= dt * kij
+            kij = dt * coupling[k] * (D[i] + D[j])
+            values[k] = kij
+            dsum -= kij
         values[kself] = diag[i] + dsum
+
+
+@dataclass
+class PairGeometry:
+    """The pair weights of the SPH operators on one set of CSR neighbour lists at fixed
+    positions and smoothing lengths (:func:`_pair_weights`): built once per update, read by
+    every Picard iteration (or explicit substep), which then evaluates no kernel."""
+    offsets: np.ndarray
+    nbrs: np.ndarray
+    grad: np.ndarray            # (3, pairs): m_j grad_i W_ij(h_i) / (Omega_i rho_i)
+    coupling: np.ndarray        # (pairs,): V_i V_j Fbar_ij / r_ij; empty if not built
+
+    def gradient_norm(self, E):
+        out = np.empty(self.offsets.shape[0] - 1)
+        _gradient_norm(self.offsets, self.nbrs, self.grad, E, out)
+        return out
+
+    def assemble(self, D, dt, diag, values):
+        """``values`` := the step matrix V + dt (exchange) + dt L(D) on the pattern, with
+        ``diag`` the non-diffusive part of its diagonal (:func:`_assemble`)."""
+        if self.coupling.shape[0] != self.nbrs.shape[0]:
+            raise ValueError("PairGeometry built without the diffusion coupling")
+        _assemble(self.offsets, self.nbrs, self.coupling, D, float(dt), diag, values)
+
+
+@njit(parallel=True, cache=True)
+def _scaled(offsets, cols, values, scale, out):
+    """out = S A S for the CSR matrix A and S = diag(scale) (symmetric if A is)."""
+    for i in prange(scale.shape[0]):
+        for k in range(offsets[i], offsets[i + 1]):
+            out[k] = (scale[i] * scale[cols[k]]) * values[k]
 
 
 @njit(parallel=True, cache=True)
@@ -126,28 +185,49 @@ class ImplicitFLD:
 
     def __init__(self, opacity, c_v: float, a_rad: float, c_light: float, kernel_info,
                  solver: KrylovSettings = KrylovSettings(), tol: float = 1e-8,
-                 max_iterations: int = 50):
+                 max_iterations: int = 50, forcing: float = 0.0):
         if not (c_v > 0 and a_rad > 0 and c_light > 0):
             raise ValueError("radiation: c_v, a_rad and c_light must be positive")
         if not (0.0 < tol < 1.0):
             raise ValueError(f"radiation.tol must lie in (0, 1), got {tol!r}")
         self.opacity, self.c_v, self.a, self.c = opacity, float(c_v), float(a_rad), float(c_light)
         self.kid, self.radkern, self.cnorm = kernel_info.kid, kernel_info.radkern, kernel_info.cnorm
+        if not (0.0 <= forcing < 1.0):
+            raise ValueError(f"radiation.nonlinear.forcing must lie in [0, 1), got {forcing!r}")
         self.solver, self.tol, self.max_iterations = solver, float(tol), int(max_iterations)
+        self.forcing = float(forcing)
 
-    def limiter(self, offsets, nbrs, xyz, h, m, rho, omega, E, T, period):
+    def geometry(self, offsets, nbrs, xyz, h, m, rho, omega, period, coupling=True):
+        """The :class:`PairGeometry` of these lists (``coupling``: also the diffusion's)."""
+        pairs = nbrs.shape[0]
+        grad = np.empty((3, pairs))
+        kbar = np.empty(pairs if coupling else 0)
+        _pair_weights(self.kid, self.radkern, self.cnorm, offsets, nbrs, xyz, h, m, rho, omega,
+                      np.asarray(period, np.float64), bool(coupling), grad, kbar)
+        return PairGeometry(offsets, nbrs, grad, kbar)
+
+    def limiter(self, geometry, rho, E, T):
         """``(lambda, kappa_R rho)``: the flux limiter lambda(R), R = |grad E| / (kappa_R rho E),
         and the Rosseland absorption coefficient."""
-        grad = np.empty(xyz.shape[1])
-        _gradient_norm(self.kid, self.radkern, self.cnorm, offsets, nbrs, xyz, h, m, rho,
-                       omega, E, period, grad)
         kr_rho = self.opacity.rosseland(rho, T) * rho
-        return flux_limiter(grad / (kr_rho * E)), kr_rho
+        return flux_limiter(geometry.gradient_norm(E) / (kr_rho * E)), kr_rho
 
-    def diffusion_coefficient(self, offsets, nbrs, xyz, h, m, rho, omega, E, T, period):
-        """D = c lambda(R) / (kappa_R rho) with R = |grad E| / (kappa_R rho E)."""
-        lam, kr_rho = self.limiter(offsets, nbrs, xyz, h, m, rho, omega, E, T, period)
-        return self.c * lam / kr_rho
+    @staticmethod
+    def _advance(x, E_k, u_k, u_n, aT4, g, rate_cdt, rate, changes):
+        """The iterate after the correction ``x`` of E: ``(E, u, change, rate,
+        error)``, with u from the linearised exchange (``rate_cdt`` = dt c kappa_P) and the
+        stop test's estimated error (module docstring)."""
+        E_new = E_k + x
+        u_new = (u_n + rate_cdt * (E_new - aT4) + g * u_k) / (1.0 + g)
+        u_new = np.maximum(u_new, 0.1 * u_k)        # a far-off iterate cannot go negative
+        change = max(np.max(np.abs(E_new - E_k) / np.abs(E_new)),
+                     np.max(np.abs(u_new - u_k) / u_new))
+        error = change
+        if changes:                             # the damped rate estimate (docstring)
+            rate = max(0.3 * rate, change / changes[-1])
+            if rate < 1.0:
+                error = change * min(1.0, rate / (1.0 - rate))
+        return E_new, u_new, change, rate, error
 
     def step(self, dt, offsets, nbrs, xyz, h, m, rho, omega, u, xi, period, fixed=None,
              theta=None):
@@ -182,43 +262,55 @@ class ImplicitFLD:
         vol = m / rho
         E_n, u_n = rho * xi, np.asarray(u, np.float64)
         E_k, u_k = E_n.copy(), u_n.copy()
-        values, res = np.empty(nbrs.shape[0]), np.empty(m.shape[0])
+        values, scaled = np.empty(nbrs.shape[0]), np.empty(nbrs.shape[0])
+        res = np.empty(m.shape[0])
         report = RadiationStepReport()
+        geometry = self.geometry(offsets, nbrs, xyz, h, m, rho, omega, period)
         krylov = KrylovSolver(offsets, nbrs, self.solver)   # one pattern for every iteration
         rate = 1.0
         for it in range(1, self.max_iterations + 1):
             T_k = u_k / cv
             kp = self.opacity.planck(rho, T_k)
-            lam, kr_rho = self.limiter(offsets, nbrs, xyz, h, m, rho, omega, E_k, T_k, period)
+            lam, kr_rho = self.limiter(geometry, rho, E_k, T_k)
             D = c * lam / kr_rho
             aT4 = a * T_k ** 4
             g = dt * c * kp * 4.0 * aT4 / (T_k * cv)        # d(exchange)/du * dt
-            diag = vol + dt * m * c * kp / (1.0 + g)
-            if theta is not None:                # the work of p = lambda E (docstring)
+            inertia = vol                                   # the coefficient of E_i: V_i
+            if theta is not None:                # (exp(lambda_i theta_i) with the work term)
                 work = vol * np.expm1(lam * theta)
-                diag = diag + work
+                inertia = vol + work
+            diag = inertia + dt * m * c * kp / (1.0 + g)
             rhs = vol * E_n + (dt * m * c * kp * aT4 + m * g * (u_n - u_k)) / (1.0 + g)
-            _assemble(self.kid, self.radkern, self.cnorm, offsets, nbrs, xyz, h, m, rho, D,
-                      period, float(dt), diag, values)
+            geometry.assemble(D, dt, diag, values)
             _residual(offsets, nbrs, values, E_k, rhs, res)
+            # the correction x = S z to E_k, solved as (S A S) z = S res with S = diag(E_k)
+            # / max E_k: the Krylov norm then measures the change of each particle's E
+            # relative to that E (the normalisation keeps S A S in range)
+            scale = E_k / np.max(E_k)
+            _scaled(offsets, nbrs, values, scale, scaled)
             if fixed is not None:                # boundary rows: zero correction
-                values[drop] = 0.0
-                values[fixed_diag] = 1.0
+                scaled[drop] = 0.0
+                scaled[fixed_diag] = 1.0
                 res[fixed] = 0.0
-            sol = krylov.solve(values, res)                 # the correction to E_k
-            report.krylov_iterations.append(sol.iterations)
+            # inexact Picard (docstring): the correction is solved loosely unless the stop
+            # test is expected to accept it; one it accepts is always solved fully
+            expected = (math.inf if rate >= 1.0 else
+                        rate * report.changes[-1] * min(1.0, rate / (1.0 - rate)))
+            loose = self.forcing > self.solver.rtol and expected >= self.tol
+            rhs_z = scale * res
+            sol = krylov.solve(scaled, rhs_z,
+                               rtol=self.forcing if loose else self.solver.rtol)
+            iterations = sol.iterations
+            E_new, u_new, change, new_rate, error = self._advance(
+                scale * sol.x, E_k, u_k, u_n, aT4, g, dt * c * kp, rate, report.changes)
+            if loose and error < self.tol:           # accepted: finish this solve, from it
+                sol = krylov.solve(scaled, rhs_z, x0=sol.x, rtol=self.solver.rtol)
+                iterations += sol.iterations
+                E_new, u_new, change, new_rate, error = self._advance(
+                    scale * sol.x, E_k, u_k, u_n, aT4, g, dt * c * kp, rate, report.changes)
+            report.krylov_iterations.append(iterations)
             report.residual = sol.residual
-            E_new = E_k + sol.x
-            u_new = (u_n + dt * c * kp * (E_new - aT4) + g * u_k) / (1.0 + g)
-            u_new = np.maximum(u_new, 0.1 * u_k)        # a far-off iterate cannot go negative
-            change = max(np.max(np.abs(E_new - E_k) / np.abs(E_new)),
-                         np.max(np.abs(u_new - u_k) / u_new))
-            E_k, u_k = E_new, u_new
-            error = change
-            if report.changes:                  # the damped rate estimate (docstring)
-                rate = max(0.3 * rate, change / report.changes[-1])
-                if rate < 1.0:
-                    error = change * min(1.0, rate / (1.0 - rate))
+            E_k, u_k, rate = E_new, u_new, new_rate
             report.picard_iterations, report.change = it, float(change)
             report.error = float(error)
             report.changes.append(float(change))

@@ -110,11 +110,13 @@ class KrylovSolver:
         self.solves = 0
         self.retries = 0           # solves redone with a fresh preconditioner (reuse_pc)
 
-    def solve(self, values: np.ndarray, rhs: np.ndarray, x0: np.ndarray | None = None
-              ) -> SolveResult:
-        """Solve A x = rhs with A's values ``values`` on the pattern; raises
-        :class:`RadiationSolveError` with PETSc's reason if it does not converge."""
+    def solve(self, values: np.ndarray, rhs: np.ndarray, x0: np.ndarray | None = None,
+              rtol: float | None = None) -> SolveResult:
+        """Solve A x = rhs with A's values ``values`` on the pattern, to the settings' rtol or
+        ``rtol``; raises :class:`RadiationSolveError` with PETSc's reason if it does not
+        converge."""
         s = self.settings
+        self.ksp.setTolerances(rtol=s.rtol if rtol is None else float(rtol))
         self._values[:] = values
         self.A.assemble()                      # the values changed: a new matrix state
         self.b.setArray(np.ascontiguousarray(rhs, np.float64))

@@ -3,8 +3,9 @@ fields derived from (rho, u, xi) that snapshots carry.
 
 :class:`RadiationUpdate` is one of ``sim.operator_split``: after each global step (over dt),
 or at the end of each block of individual steps when every particle is synchronised (over
-dt_block), it builds the CSR neighbour lists on the tree of the last evaluation
-(:func:`starsph.tree.neighbours.neighbour_lists`), advances u and xi = E/rho by backward Euler
+dt_block), it takes the CSR neighbour lists of the last evaluation (``sim.neighbour_lists``,
+the ones the force stage built when the positions have not moved since), advances u and
+xi = E/rho by backward Euler
 (:class:`.implicit.ImplicitFLD`: diffusion plus gas-radiation exchange, Whitehouse & Bate 2004,
 MNRAS 350, 1078; Whitehouse, Bate & Monaghan 2005, MNRAS 364, 1367), or with ``radiation.mode:
 explicit`` by forward-Euler substeps of the same equations (:class:`.explicit.ExplicitFLD`),
@@ -43,7 +44,6 @@ from ..integrate.energy import book
 from ..integrate.errors import SimulationError
 from ..integrate.constraints import Constraint
 from ..integrate.stages import Stage, follow
-from ..tree.neighbours import neighbour_lists
 from .implicit import RadiationStepReport
 from .pressure import radiation_force_pass
 from .solver import RadiationSolveError
@@ -96,11 +96,12 @@ class RadiationWork(Stage):
         self.theta[act] += 0.5 * (self.divv_last[act] + p.divv[act]) * ev.step_lengths(p)[act]
         self.divv_last[act] = p.divv[act]
         k, rad = sim.phys.kinfo, sim.radiation
-        lists = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, k.radkern)
+        lists = sim.neighbour_lists()
         u, xi = rad.solve_state(sim)
         E = p.rho * xi
-        lam, _ = rad.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E,
-                                 rad.setup.gas.temperature_of_u(u), sim.period)
+        geometry = rad.fld.geometry(*lists, p.xyz, p.h, p.m, p.rho, p.omega, sim.period,
+                                    coupling=False)
+        lam, _ = rad.fld.limiter(geometry, p.rho, E, rad.setup.gas.temperature_of_u(u))
         prad = lam * self.predicted(sim, E, lam)
         radiation_force_pass(k.kid, k.radkern, k.cnorm, *lists, p.xyz, p.h, p.m, p.rho,
                              p.omega, prad, sim.period, act, p.axyz)
@@ -240,9 +241,7 @@ class RadiationUpdate:
 
     def __call__(self, sim, dt: float) -> None:
         p, phys = sim.state.particles, sim.phys
-        if sim.tree is None:                    # particles were removed (accretion)
-            sim.order()
-        offsets, nbrs = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, phys.kinfo.radkern)
+        offsets, nbrs = sim.neighbour_lists()   # those of the last evaluation, if unchanged
         fixed = self.boundary(sim)
         if fixed is not None:
             before = float(np.sum(p.m * (p.u + p.xi)))
@@ -297,11 +296,10 @@ class RadiationUpdate:
         E = p.rho * p.xi
         p.radiation_temperature[:] = (np.maximum(E, 0.0) / setup.a_rad) ** 0.25
         if lists is None:
-            if sim.tree is None:
-                sim.order()
-            lists = neighbour_lists(sim.tree, p.xyz, p.h, sim.period, sim.phys.kinfo.radkern)
-        lam, kr_rho = self.fld.limiter(*lists, p.xyz, p.h, p.m, p.rho, p.omega, E, T,
-                                       sim.period)
+            lists = sim.neighbour_lists()
+        geometry = self.fld.geometry(*lists, p.xyz, p.h, p.m, p.rho, p.omega, sim.period,
+                                     coupling=False)
+        lam, kr_rho = self.fld.limiter(geometry, p.rho, E, T)
         getattr(p, "lambda")[:] = lam
         p.kappa[:] = kr_rho / p.rho
 

@@ -20,8 +20,18 @@ from .walk import collect_candidates, min_image
 
 
 @njit(cache=True)
-def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, offsets, neighbours, fill):
-    """Count (``fill`` false) or write the rows of the particles of one leaf."""
+def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, near, row, offsets, neighbours,
+               fill):
+    """Count (``fill`` false) or write the rows of the particles of one leaf.
+
+    The candidates are gathered once per leaf into ``near``: x, y, z, radkern h and, per
+    axis, the period that moves j to its image nearest the leaf's centre c.  Where
+    radkern h_max + half the leaf's width is below half the period, that is the minimum image
+    of j from every particle i of the leaf it neighbours (|x_j - c| <= |x_j - x_i| +
+    |x_i - c|), and x_i - x_j plus that period is the minimum-image separation to the last
+    bit, so rows stay exactly those of the pair's own minimum image (and symmetric); elsewhere
+    the pairs take their own minimum image.  The test is applied without a branch (it passes
+    for about one in four candidates): vectorised into a mask, then compacted."""
     start, end, right, skip = tree.start, tree.end, tree.right, tree.skip
     bmin, bmax, hmax = tree.bmin, tree.bmax, tree.hmax
     s, e = start[leaf], end[leaf]
@@ -30,22 +40,67 @@ def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, offsets, neighbours, fi
         hleaf = max(hleaf, h[i])
     buf, ncand = collect_candidates(leaf, radkern * hleaf, True, radkern, start, end, right,
                                     skip, bmin, bmax, hmax, xyz, h, period, buf)
-    p0, p1, p2 = period[0], period[1], period[2]
-    for i in range(s, e):
-        pos = offsets[i] if fill else 0
+    if row.shape[0] < ncand:
+        row = np.empty(ncand + ncand // 2, np.int64)
+        near = np.empty((7, ncand + ncand // 2))
+    inside = np.empty(ncand, np.int64)
+    reach = radkern * hleaf
+    for c in range(ncand):
+        reach = max(reach, radkern * h[buf[c]])
+    shifted = True
+    centre = np.empty(3)
+    for a in range(3):
+        centre[a] = 0.5 * (bmin[a, leaf] + bmax[a, leaf])
+        if period[a] > 0.0 and reach + 0.5 * (bmax[a, leaf] - bmin[a, leaf]) >= 0.5 * period[a]:
+            shifted = False
+    if shifted:
         for c in range(ncand):
             j = buf[c]
-            dx = min_image(xyz[0, i] - xyz[0, j], p0)
-            dy = min_image(xyz[1, i] - xyz[1, j], p1)
-            dz = min_image(xyz[2, i] - xyz[2, j], p2)
-            rmax = radkern * max(h[i], h[j])
-            if dx * dx + dy * dy + dz * dz < rmax * rmax:
-                if fill:
-                    neighbours[pos] = j
-                pos += 1
-        if not fill:
+            for a in range(3):
+                near[a, c] = xyz[a, j]
+                # the period to add to x_i - x_j: that of j's image nearest the centre
+                d = xyz[a, j] - centre[a]
+                near[4 + a, c] = (period[a] if period[a] > 0.0 and d > 0.5 * period[a] else
+                                  -period[a] if period[a] > 0.0 and d < -0.5 * period[a] else
+                                  0.0)
+            near[3, c] = radkern * h[j]
+    p0, p1, p2 = period[0], period[1], period[2]
+    for i in range(s, e):
+        xi, yi, zi, ri = xyz[0, i], xyz[1, i], xyz[2, i], radkern * h[i]
+        pos = 0
+        if shifted and not fill:
+            for c in range(ncand):             # a reduction: vectorised
+                dx = (xi - near[0, c]) + near[4, c]
+                dy = (yi - near[1, c]) + near[5, c]
+                dz = (zi - near[2, c]) + near[6, c]
+                rmax = max(ri, near[3, c])
+                pos += dx * dx + dy * dy + dz * dz < rmax * rmax
+        elif shifted:
+            for c in range(ncand):             # the test, vectorised ...
+                dx = (xi - near[0, c]) + near[4, c]
+                dy = (yi - near[1, c]) + near[5, c]
+                dz = (zi - near[2, c]) + near[6, c]
+                rmax = max(ri, near[3, c])
+                inside[c] = dx * dx + dy * dy + dz * dz < rmax * rmax
+            for c in range(ncand):             # ... then the compaction
+                row[pos] = buf[c]
+                pos += inside[c]
+        else:
+            for c in range(ncand):
+                j = buf[c]
+                dx = min_image(xi - xyz[0, j], p0)
+                dy = min_image(yi - xyz[1, j], p1)
+                dz = min_image(zi - xyz[2, j], p2)
+                rmax = max(ri, radkern * h[j])
+                row[pos] = j
+                pos += dx * dx + dy * dy + dz * dz < rmax * rmax
+        if fill:
+            o = offsets[i]
+            for k in range(pos):
+                neighbours[o + k] = row[k]
+        else:
             offsets[i + 1] = pos
-    return buf
+    return buf, near, row
 
 
 @njit(parallel=True, cache=True)
@@ -53,7 +108,10 @@ def _pass(fill, radkern, tree, xyz, h, period, offsets, neighbours):
     leaves = tree.leaves
     for k in prange(leaves.shape[0]):
         buf = np.empty(1024, np.int64)
-        _leaf_rows(leaves[k], radkern, tree, xyz, h, period, buf, offsets, neighbours, fill)
+        row = np.empty(1024, np.int64)
+        near = np.empty((7, 1024))
+        _leaf_rows(leaves[k], radkern, tree, xyz, h, period, buf, near, row, offsets,
+                   neighbours, fill)
 
 
 def neighbour_lists(tree: Tree, xyz: np.ndarray, h: np.ndarray, period: np.ndarray,
@@ -71,3 +129,25 @@ def neighbour_lists(tree: Tree, xyz: np.ndarray, h: np.ndarray, period: np.ndarr
     neighbours = np.empty(offsets[-1], np.int64)
     _pass(True, *args, offsets, neighbours)
     return offsets, neighbours
+
+
+class ListCache:
+    """The CSR lists of the last state asked for: asked again for the same tree (the same
+    object), positions, smoothing lengths, box and kernel radius, it returns them without a
+    rebuild (the lists depend on nothing else), so that the radiation's force stage of an
+    evaluation and the update after it share one build."""
+
+    def __init__(self):
+        self._key = None
+        self._lists = None
+
+    def lists(self, tree: Tree, xyz: np.ndarray, h: np.ndarray, period: np.ndarray,
+              radkern: float) -> tuple[np.ndarray, np.ndarray]:
+        key = self._key
+        if (key is not None and key[0] is tree and key[1] == radkern
+                and np.array_equal(key[2], period) and np.array_equal(key[3], xyz)
+                and np.array_equal(key[4], h)):
+            return self._lists
+        self._lists = neighbour_lists(tree, xyz, h, period, radkern)
+        self._key = (tree, float(radkern), np.array(period, np.float64), xyz.copy(), h.copy())
+        return self._lists
