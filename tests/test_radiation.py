@@ -272,10 +272,10 @@ def test_inexact_picard_keeps_the_answer_and_the_energy_with_fewer_krylov_iterat
     """Inexact Picard (radiation.nonlinear.forcing): the corrections the stop test is not
     expected to accept are solved to 1e-2 only, the last to the Krylov rtol.  On the closed
     box above at tol 1e-6 the answer still lies within tol of the fixed point (the update
-    iterated to 1e-13; measured 2e-9 from the exact-solve answer), sum m (u + xi) is kept to
-    round-off (1e-13 asserted; measured 1.5e-16), the Picard count is that of exact solves
-    and the Krylov iterations summed over the update are at most half of theirs (measured 26
-    against 66)."""
+    iterated to 1e-13; measured 5e-8, and 2e-9 from the answer with every correction solved
+    to rtol), sum m (u + xi) is kept to round-off (1e-13 asserted; measured 3e-16), the Picard
+    count is that of exact solves and the Krylov iterations summed over the update are at most
+    half of theirs (measured 24 against 54, at the default rtol 1e-8)."""
     rng = np.random.default_rng(8)
     n = 1200
     p = static_particles(rng.random((3, n)), 1.0 / n, 1.0)
@@ -285,7 +285,7 @@ def test_inexact_picard_keeps_the_answer_and_the_energy_with_fewer_krylov_iterat
     args = (0.05, p["offsets"], p["nbrs"], x, p["h"], p["m"], p["rho"], p["omega"], u, xi,
             p["period"])
 
-    def update(tol, forcing, rtol=1e-10):
+    def update(tol, forcing, rtol=1e-8):
         return ImplicitFLD(PowerLawOpacity(3.0, 0.0, -1.0), c_v=1.0, a_rad=1e-1,
                            c_light=10.0, kernel_info=KERNEL, tol=tol, forcing=forcing,
                            solver=KrylovSettings(rtol=rtol, max_it=2000)).step(*args)

@@ -76,7 +76,7 @@ def test_defaults_validate_and_build():
     assert not cfg.enabled and cfg.opacity.type == "bell_lin"
     setup = build_radiation(cfg, PC_MSUN, schema.EosConfig())
     assert isinstance(setup.opacity, BellLinOpacity)
-    assert setup.solver == solver.KrylovSettings("cg", "icc", 1e-10, 1e-50, 500, reuse_pc=True)
+    assert setup.solver == solver.KrylovSettings("cg", "icc", 1e-8, 1e-50, 500, reuse_pc=True)
     assert setup.fallback_solver.ksp_type == "gmres"
     nl = setup.nonlinear
     assert (nl.rtol, nl.max_iterations, nl.forcing) == (1e-8, 50, 1e-2)

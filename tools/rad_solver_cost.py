@@ -60,6 +60,8 @@ OPTIONS = {
     "cg/jacobi": ("cg", "jacobi", (), False),
     "cg/icc": ("cg", "icc", (), False),
     "cg/icc reuse": ("cg", "icc", (), True),
+    "cg/icc(1) reuse": ("cg", "icc", (("pc_factor_levels", "1"),), True),
+    "cg/ssor": ("cg", "sor", (), False),
     "cg/bjacobi+icc": ("cg", "bjacobi", (("sub_pc_type", "icc"),), False),
     "cg/gamg": (*GAMG, (), False),
     "cg/gamg reuse-interp": (*GAMG, (("pc_gamg_reuse_interpolation", "true"),), False),

@@ -142,10 +142,11 @@ class SolverConfig(_Model):
         "measurements, with 41 CG iterations per solve at 10^5 against jacobi's 136 "
         "(gamg: 8 to 10 at every N, but its set-up costs as much as the iterations it saves; "
         "docs/radiation.md, 'Cost of the implicit update')"))
-    rtol: float = Field(1e-10, gt=0, lt=1, description=(
+    rtol: float = Field(1e-8, gt=0, lt=1, description=(
         "Relative tolerance on the residual of the Picard correction that ends the iteration "
         "(the others: radiation.nonlinear.forcing), so on the change of E, not on E; the "
-        "system is scaled by E, so that its norm is of each particle's relative change"))
+        "system is scaled by E, so that its norm is of each particle's relative change (the "
+        "last change is about the Picard tolerance, so 1e-8 of it is ~1e-14 of E)"))
     atol: float = Field(1e-50, ge=0, description=(
         "Absolute tolerance on that residual's norm (code units of volume x energy density)"))
     max_it: int = Field(500, gt=0, description="Iteration limit of one Krylov solve")

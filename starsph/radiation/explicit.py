@@ -74,7 +74,7 @@ class ExplicitFLD(ImplicitFLD):
             T = u / cv
             kp = self.opacity.planck(rho, T)
             lam, kr_rho = self.limiter(geometry, rho, E, T)
-            geometry.assemble(c * lam / kr_rho, 1.0, zero, values)    # diagonal: sum|K_ij|
+            geometry.assemble(c * lam / kr_rho, 1.0, zero, values)   # diagonal: sum|K_ij|
             _residual(offsets, nbrs, values, E, zero, flux)       # sum_j K_ij (E_i - E_j)
             bound = float(np.max(2.0 * values[diagonal] / vol))
             sub = dt - done if bound == 0.0 else min(2.0 * self.safety / bound, dt - done)

@@ -107,11 +107,14 @@ def _gradient_norm(offsets, nbrs, grad, E, out):
 
 
 @njit(parallel=True, cache=True)
-def _assemble(offsets, nbrs, coupling, D, dt, diag, values):
-    """Matrix values on the CSR pattern: off-diagonal dt K_ij = dt coupling_ij (D_i + D_j),
-    diagonal diag_i + dt sum|K_ij|."""
+def _assemble(offsets, nbrs, coupling, D, dt, diag, scale, values, rowsum):
+    """The matrix S A S on the CSR pattern, S = diag(scale), for A with off-diagonal
+    dt K_ij = dt coupling_ij (D_i + D_j) and diagonal diag_i + dt sum|K_ij|, and its row sums
+    (S A S 1 = S A (S 1): with scale = E / max E, (S A E) = max E times them)."""
     for i in prange(offsets.shape[0] - 1):
+        si = scale[i]
         dsum = 0.0
+        total = 0.0
         kself = -1
         for k in range(offsets[i], offsets[i + 1]):
             j = nbrs[k]
@@ -119,9 +122,12 @@ def _assemble(offsets, nbrs, coupling, D, dt, diag, values):
                 kself = k
                 continue
             kij = dt * coupling[k] * (D[i] + D[j])
-            values[k] = kij
+            v = (si * scale[j]) * kij
+            values[k] = v
+            total += v
             dsum -= kij
-        values[kself] = diag[i] + dsum
+        values[kself] = (si * si) * (diag[i] + dsum)
+        rowsum[i] = total + values[kself]
 
 
 @dataclass
@@ -139,20 +145,17 @@ class PairGeometry:
         _gradient_norm(self.offsets, self.nbrs, self.grad, E, out)
         return out
 
-    def assemble(self, D, dt, diag, values):
-        """``values`` := the step matrix V + dt (exchange) + dt L(D) on the pattern, with
-        ``diag`` the non-diffusive part of its diagonal (:func:`_assemble`)."""
+    def assemble(self, D, dt, diag, values, scale=None):
+        """``values`` := the step matrix A = V + dt (exchange) + dt L(D) on the pattern, with
+        ``diag`` the non-diffusive part of its diagonal, or S A S with S = diag(``scale``);
+        returns the row sums of what it wrote (:func:`_assemble`)."""
         if self.coupling.shape[0] != self.nbrs.shape[0]:
             raise ValueError("PairGeometry built without the diffusion coupling")
-        _assemble(self.offsets, self.nbrs, self.coupling, D, float(dt), diag, values)
-
-
-@njit(parallel=True, cache=True)
-def _scaled(offsets, cols, values, scale, out):
-    """out = S A S for the CSR matrix A and S = diag(scale) (symmetric if A is)."""
-    for i in prange(scale.shape[0]):
-        for k in range(offsets[i], offsets[i + 1]):
-            out[k] = (scale[i] * scale[cols[k]]) * values[k]
+        n = self.offsets.shape[0] - 1
+        rowsum = np.empty(n)
+        _assemble(self.offsets, self.nbrs, self.coupling, D, float(dt), diag,
+                  np.ones(n) if scale is None else scale, values, rowsum)
+        return rowsum
 
 
 @njit(parallel=True, cache=True)
@@ -262,11 +265,10 @@ class ImplicitFLD:
         vol = m / rho
         E_n, u_n = rho * xi, np.asarray(u, np.float64)
         E_k, u_k = E_n.copy(), u_n.copy()
-        values, scaled = np.empty(nbrs.shape[0]), np.empty(nbrs.shape[0])
-        res = np.empty(m.shape[0])
         report = RadiationStepReport()
         geometry = self.geometry(offsets, nbrs, xyz, h, m, rho, omega, period)
         krylov = KrylovSolver(offsets, nbrs, self.solver)   # one pattern for every iteration
+        scaled = krylov.values                  # assembled in place: PETSc reads this array
         rate = 1.0
         for it in range(1, self.max_iterations + 1):
             T_k = u_k / cv
@@ -281,23 +283,22 @@ class ImplicitFLD:
                 inertia = vol + work
             diag = inertia + dt * m * c * kp / (1.0 + g)
             rhs = vol * E_n + (dt * m * c * kp * aT4 + m * g * (u_n - u_k)) / (1.0 + g)
-            geometry.assemble(D, dt, diag, values)
-            _residual(offsets, nbrs, values, E_k, rhs, res)
-            # the correction x = S z to E_k, solved as (S A S) z = S res with S = diag(E_k)
-            # / max E_k: the Krylov norm then measures the change of each particle's E
-            # relative to that E (the normalisation keeps S A S in range)
-            scale = E_k / np.max(E_k)
-            _scaled(offsets, nbrs, values, scale, scaled)
+            # the correction x = S z to E_k, solved as (S A S) z = S (rhs - A E_k) with
+            # S = diag(E_k) / max E_k: the Krylov norm then measures the change of each
+            # particle's E relative to that E (the normalisation keeps S A S in range), and
+            # S A E_k = max E_k (S A S) 1, the row sums of the assembly
+            E_max = np.max(E_k)
+            scale = E_k / E_max
+            rhs_z = scale * rhs - E_max * geometry.assemble(D, dt, diag, scaled, scale)
             if fixed is not None:                # boundary rows: zero correction
                 scaled[drop] = 0.0
                 scaled[fixed_diag] = 1.0
-                res[fixed] = 0.0
+                rhs_z[fixed] = 0.0
             # inexact Picard (docstring): the correction is solved loosely unless the stop
             # test is expected to accept it; one it accepts is always solved fully
             expected = (math.inf if rate >= 1.0 else
                         rate * report.changes[-1] * min(1.0, rate / (1.0 - rate)))
             loose = self.forcing > self.solver.rtol and expected >= self.tol
-            rhs_z = scale * res
             sol = krylov.solve(scaled, rhs_z,
                                rtol=self.forcing if loose else self.solver.rtol)
             iterations = sol.iterations

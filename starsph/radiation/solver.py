@@ -44,7 +44,7 @@ class KrylovSettings:
     preconditioner of the first solve of a :class:`KrylovSolver` for its later solves."""
     ksp_type: str = "cg"
     pc_type: str = "gamg"
-    rtol: float = 1e-10
+    rtol: float = 1e-8
     atol: float = 1e-50
     max_it: int = 500
     options: tuple = ()
@@ -110,6 +110,12 @@ class KrylovSolver:
         self.solves = 0
         self.retries = 0           # solves redone with a fresh preconditioner (reuse_pc)
 
+    @property
+    def values(self) -> np.ndarray:
+        """The matrix's value array that PETSc reads: values written into it in place need
+        no copy (pass it to :meth:`solve`)."""
+        return self._values
+
     def solve(self, values: np.ndarray, rhs: np.ndarray, x0: np.ndarray | None = None,
               rtol: float | None = None) -> SolveResult:
         """Solve A x = rhs with A's values ``values`` on the pattern, to the settings' rtol or
@@ -117,7 +123,8 @@ class KrylovSolver:
         converge."""
         s = self.settings
         self.ksp.setTolerances(rtol=s.rtol if rtol is None else float(rtol))
-        self._values[:] = values
+        if values is not self._values:
+            self._values[:] = values
         self.A.assemble()                      # the values changed: a new matrix state
         self.b.setArray(np.ascontiguousarray(rhs, np.float64))
         if x0 is None:
