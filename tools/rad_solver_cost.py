@@ -18,11 +18,11 @@ with the medium as the boundary, dt_exchange 0.1, Picard rtol 1e-6, no field, no
 
 Every option's E and u are compared with those of the first option (max relative
 difference): they agree to the Picard tolerance when each is converged.  Single thread (Numba
-1 thread, one PETSc rank, BLAS 1 thread).  Docs: docs/radiation.md ("Cost of the implicit
+1 thread unless --threads, one PETSc rank, BLAS 1 thread).  Docs: docs/radiation.md ("Cost of the implicit
 update").
 
   NUMBA_NUM_THREADS=1 python tools/rad_solver_cost.py --n 2000 [--blocks 3 | --time 0.1]
-      [--options cg/jacobi cg/gamg ...] [--rtol 1e-10] [--json out.json]
+      [--options cg/jacobi cg/gamg ...] [--rtol 1e-8] [--json out.json]
 """
 from __future__ import annotations
 
@@ -193,13 +193,16 @@ def main(argv=None) -> int:
     ap.add_argument("--blocks", type=int, default=3, help="blocks after the initial state")
     ap.add_argument("--time", type=float, default=None, help="evolve to this time (Myr)")
     ap.add_argument("--options", nargs="+", default=list(OPTIONS), choices=list(OPTIONS))
-    ap.add_argument("--rtol", type=float, default=1e-10, help="Krylov rtol of every option")
+    ap.add_argument("--rtol", type=float, default=None, help="Krylov rtol of every option "
+                    "(default: radiation.solver.rtol)")
     ap.add_argument("--repeat", type=int, default=2, help="hydro evaluations and updates of "
                     "each option (the fastest counts)")
     ap.add_argument("--set", action="append", default=[], help="further config overrides")
     ap.add_argument("--json", default=None, help="append the rows to this JSON-lines file")
+    ap.add_argument("--threads", type=int, default=1, help="Numba threads (PETSc: one rank, "
+                    "one thread, whatever this is)")
     a = ap.parse_args(argv)
-    numba.set_num_threads(1)
+    numba.set_num_threads(a.threads)
     PETSc.Log.begin()
     cfg = cloud_config(a.n, a.set)
     sim, blocks, t_evolve = make_state(cfg, a.blocks, a.time)
@@ -232,7 +235,8 @@ def main(argv=None) -> int:
         if pc == "hypre" and not hypre_available():
             print(f"| {a.n} | {name} | not in this PETSc build | | | | | | | |", flush=True)
             continue
-        settings = KrylovSettings(ksp, pc, a.rtol, 1e-50, 2000, opts, reuse)
+        rtol = cfg.radiation.solver.rtol if a.rtol is None else a.rtol
+        settings = KrylovSettings(ksp, pc, rtol, 1e-50, 2000, opts, reuse)
         try:
             u, xi, rep, wall, t_ksp, t_pc, retries = time_update(sim, settings, args, fixed, a.repeat)
         except RadiationSolveError as exc:
@@ -248,7 +252,7 @@ def main(argv=None) -> int:
             diff = f"{dE:.1e}, {du:.1e}"
         kry = rep.krylov_iterations
         t_update = wall + t_lists
-        row = dict(n=a.n, n_all=p.n, state=state, option=name, rtol=a.rtol,
+        row = dict(n=a.n, n_all=p.n, state=state, option=name, rtol=rtol, threads=a.threads,
                    forcing=sim.phys.radiation.nonlinear.forcing,
                    krylov=kry, picard=rep.picard_iterations, changes=rep.changes,
                    ms_update=1e3 * t_update, ms_step=1e3 * wall, ms_lists=1e3 * t_lists,

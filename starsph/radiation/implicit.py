@@ -53,13 +53,14 @@ from .solver import KrylovSettings, KrylovSolver, RadiationSolveError
 
 
 @njit(cache=True, inline="always")
-def _dwdr(kid, radkern, cnorm, r, h):
-    """dW/dr at separation r for smoothing length h (0 outside the support)."""
-    q = r / h
+def _dwdr(kid, radkern, cnorm, r, hinv):
+    """dW/dr at separation r for smoothing length 1/hinv (0 outside the support)."""
+    q = r * hinv
     if q >= radkern:
         return 0.0
     f, df = kernel_fdf(kid, q)
-    return cnorm * df / (h * h * h * h)
+    h2 = hinv * hinv
+    return cnorm * df * (h2 * h2)
 
 
 @njit(parallel=True, cache=True)
@@ -69,8 +70,9 @@ def _pair_weights(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, omega, per
     grad[:, k] = m_j grad_i W_ij(h_i) / (Omega_i rho_i) and, ``with_coupling``,
     coupling[k] = V_i V_j Fbar_ij / r_ij with Fbar = (F(h_i) + F(h_j)) / 2, F = dW/dr (<= 0)."""
     n = xyz.shape[1]
+    hinv = 1.0 / h
+    vol = m / rho
     for i in prange(n):
-        vi = m[i] / rho[i]
         norm = 1.0 / (omega[i] * rho[i])
         for k in range(offsets[i], offsets[i + 1]):
             j = nbrs[k]
@@ -82,14 +84,15 @@ def _pair_weights(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, omega, per
             dx, dy, dz, r = separation(xyz, i, j, period)
             if r == 0.0:
                 continue
-            fi = _dwdr(kid, radkern, cnorm, r, h[i])
-            w = m[j] * fi / r * norm
+            rinv = 1.0 / r
+            fi = _dwdr(kid, radkern, cnorm, r, hinv[i])
+            w = m[j] * fi * rinv * norm
             grad[0, k] = w * dx
             grad[1, k] = w * dy
             grad[2, k] = w * dz
             if with_coupling:
-                fbar = 0.5 * (fi + _dwdr(kid, radkern, cnorm, r, h[j]))
-                coupling[k] = vi * (m[j] / rho[j]) * fbar / r
+                fbar = 0.5 * (fi + _dwdr(kid, radkern, cnorm, r, hinv[j]))
+                coupling[k] = (vol[i] * vol[j]) * fbar * rinv
 
 
 @njit(parallel=True, cache=True)
@@ -209,10 +212,11 @@ class ImplicitFLD:
                       np.asarray(period, np.float64), bool(coupling), grad, kbar)
         return PairGeometry(offsets, nbrs, grad, kbar)
 
-    def limiter(self, geometry, rho, E, T):
+    def limiter(self, geometry, rho, E, T, kappa_R=None):
         """``(lambda, kappa_R rho)``: the flux limiter lambda(R), R = |grad E| / (kappa_R rho E),
-        and the Rosseland absorption coefficient."""
-        kr_rho = self.opacity.rosseland(rho, T) * rho
+        and the Rosseland absorption coefficient (``kappa_R``: the Rosseland mean at (rho, T),
+        if known)."""
+        kr_rho = (self.opacity.rosseland(rho, T) if kappa_R is None else kappa_R) * rho
         return flux_limiter(geometry.gradient_norm(E) / (kr_rho * E)), kr_rho
 
     @staticmethod
@@ -269,11 +273,12 @@ class ImplicitFLD:
         geometry = self.geometry(offsets, nbrs, xyz, h, m, rho, omega, period)
         krylov = KrylovSolver(offsets, nbrs, self.solver)   # one pattern for every iteration
         scaled = krylov.values                  # assembled in place: PETSc reads this array
+        one_mean = type(self.opacity).planck is type(self.opacity).rosseland
         rate = 1.0
         for it in range(1, self.max_iterations + 1):
             T_k = u_k / cv
             kp = self.opacity.planck(rho, T_k)
-            lam, kr_rho = self.limiter(geometry, rho, E_k, T_k)
+            lam, kr_rho = self.limiter(geometry, rho, E_k, T_k, kp if one_mean else None)
             D = c * lam / kr_rho
             aT4 = a * T_k ** 4
             g = dt * c * kp * 4.0 * aT4 / (T_k * cv)        # d(exchange)/du * dt

@@ -11,6 +11,7 @@ import copy
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, prange
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,22 @@ def bell_lin_transition(i: int, rho):
         (_BL_A[i + 1] - _BL_A[i]) * e)
 
 
+@njit(parallel=True, cache=True)
+def _bell_lin(rho_cgs, T, kappa, a, b, scale, out):
+    """out = scale kappa_i rho^a_i T^b_i in the regime i of each particle: the first whose
+    upper transition (:func:`bell_lin_transition`, the same expression) lies above T."""
+    last = kappa.shape[0] - 1
+    for n in prange(T.shape[0]):
+        r, t = rho_cgs[n], T[n]
+        i = 0
+        while i < last:
+            e = 1.0 / (b[i] - b[i + 1])
+            if t < (kappa[i + 1] / kappa[i]) ** e * r ** ((a[i + 1] - a[i]) * e):
+                break
+            i += 1
+        out[n] = scale * kappa[i] * r ** a[i] * t ** b[i]
+
+
 @dataclass(frozen=True)
 class BellLinOpacity:
     """Bell & Lin (1994) piecewise power-law Rosseland mean (cm^2 g^-1 from g cm^-3 and K),
@@ -72,9 +89,13 @@ class BellLinOpacity:
         return i
 
     def rosseland(self, rho, T):
-        i = self.regime(rho, T)
-        rho_c = np.asarray(rho, np.float64) * self.rho_cgs
-        return self.scale * _BL_KAPPA[i] * rho_c ** _BL_A[i] * np.asarray(T, np.float64) ** _BL_B[i]
+        rho_c, T = np.broadcast_arrays(np.asarray(rho, np.float64) * self.rho_cgs,
+                                       np.asarray(T, np.float64))
+        shape = T.shape
+        rho_c, T = np.ascontiguousarray(rho_c).ravel(), np.ascontiguousarray(T).ravel()
+        out = np.empty(T.shape[0])
+        _bell_lin(rho_c, T, _BL_KAPPA, _BL_A, _BL_B, float(self.scale), out)
+        return out.reshape(shape)
 
     planck = rosseland
 

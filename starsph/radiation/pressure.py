@@ -52,8 +52,8 @@ def radiation_force_pass(kid, radkern, cnorm, offsets, nbrs, xyz, h, m, rho, ome
             if r == 0.0:
                 continue
             qj = prad[j] / (omega[j] * rho[j] * rho[j])
-            g = m[j] * (qi * _dwdr(kid, radkern, cnorm, r, h[i])
-                        + qj * _dwdr(kid, radkern, cnorm, r, h[j])) / r
+            g = m[j] * (qi * _dwdr(kid, radkern, cnorm, r, 1.0 / h[i])
+                        + qj * _dwdr(kid, radkern, cnorm, r, 1.0 / h[j])) / r
             ax += g * dx
             ay += g * dy
             az += g * dz
