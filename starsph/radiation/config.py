@@ -151,11 +151,12 @@ class SolverConfig(_Model):
         "Absolute tolerance on that residual's norm (code units of volume x energy density)"))
     max_it: int = Field(500, gt=0, description="Iteration limit of one Krylov solve")
     reuse_preconditioner: bool = Field(True, description=(
-        "Keep the preconditioner set up for an update's first Picard iteration for its later "
-        "ones (their matrices differ only by the lagged limiter, opacities and linearisation): "
-        "saves the set-up (icc: the same CG iterations in the 30 000-particle cloud; gamg: "
-        "most of its cost); CG still converges to the solution of each iteration's matrix, and "
-        "a solve that fails with the kept preconditioner is redone with a fresh one"))
+        "Keep the preconditioner set up for an update's first Picard correction for the later "
+        "loosely solved ones (radiation.nonlinear.forcing; their matrices differ only by the "
+        "lagged limiter, opacities and linearisation), and set up a fresh one for the last, "
+        "fully solved correction, where a stale one costs most; saves most of the set-ups; CG "
+        "still converges to the solution of each iteration's matrix, and a solve that fails "
+        "with the kept preconditioner is redone with a fresh one"))
     petsc_options: dict[str, Union[str, float, int, bool]] = Field(
         default_factory=dict, description=(
             "Further PETSc options of the solve, names without the leading '-' (PETSc's manual "

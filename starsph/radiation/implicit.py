@@ -300,17 +300,19 @@ class ImplicitFLD:
                 scaled[fixed_diag] = 1.0
                 rhs_z[fixed] = 0.0
             # inexact Picard (docstring): the correction is solved loosely unless the stop
-            # test is expected to accept it; one it accepts is always solved fully
+            # test is expected to accept it; one it accepts is always solved fully, with a
+            # preconditioner of its own matrix (a kept one is stale by then: 8000-particle
+            # cloud, 42 CG iterations against 17)
             expected = (math.inf if rate >= 1.0 else
                         rate * report.changes[-1] * min(1.0, rate / (1.0 - rate)))
             loose = self.forcing > self.solver.rtol and expected >= self.tol
-            sol = krylov.solve(scaled, rhs_z,
-                               rtol=self.forcing if loose else self.solver.rtol)
+            sol = krylov.solve(scaled, rhs_z, rtol=self.forcing if loose else self.solver.rtol,
+                               fresh=not loose)
             iterations = sol.iterations
             E_new, u_new, change, new_rate, error = self._advance(
                 scale * sol.x, E_k, u_k, u_n, aT4, g, dt * c * kp, rate, report.changes)
             if loose and error < self.tol:           # accepted: finish this solve, from it
-                sol = krylov.solve(scaled, rhs_z, x0=sol.x, rtol=self.solver.rtol)
+                sol = krylov.solve(scaled, rhs_z, x0=sol.x, rtol=self.solver.rtol, fresh=True)
                 iterations += sol.iterations
                 E_new, u_new, change, new_rate, error = self._advance(
                     scale * sol.x, E_k, u_k, u_n, aT4, g, dt * c * kp, rate, report.changes)

@@ -117,10 +117,10 @@ class KrylovSolver:
         return self._values
 
     def solve(self, values: np.ndarray, rhs: np.ndarray, x0: np.ndarray | None = None,
-              rtol: float | None = None) -> SolveResult:
+              rtol: float | None = None, fresh: bool = False) -> SolveResult:
         """Solve A x = rhs with A's values ``values`` on the pattern, to the settings' rtol or
-        ``rtol``; raises :class:`RadiationSolveError` with PETSc's reason if it does not
-        converge."""
+        ``rtol`` (``fresh``: set the preconditioner up for this matrix even with reuse_pc);
+        raises :class:`RadiationSolveError` with PETSc's reason if it does not converge."""
         s = self.settings
         self.ksp.setTolerances(rtol=s.rtol if rtol is None else float(rtol))
         if values is not self._values:
@@ -132,7 +132,7 @@ class KrylovSolver:
         else:
             self.x.setArray(np.ascontiguousarray(x0, np.float64))
         self.ksp.setInitialGuessNonzero(x0 is not None)
-        reused = s.reuse_pc and self.solves > 0
+        reused = s.reuse_pc and self.solves > 0 and not fresh
         self.ksp.getPC().setReusePreconditioner(reused)
         self.ksp.solve(self.b, self.x)
         self.solves += 1
