@@ -216,21 +216,34 @@ def test_bad_solver_settings_name_the_key():
 
 # -- conservation ----------------------------------------------------------------------------------
 
-def test_total_energy_is_conserved_to_the_solver_tolerance():
-    """Diffusion plus exchange in a closed periodic box of disordered particles: sum m (u + xi)
-    is unchanged to the Picard/Krylov tolerance while both energies change by tens of per cent."""
+def closed_box():
+    """1200 disordered particles in a closed periodic box with E/rho and u varying by tens of
+    per cent: (particles, u, xi, the arguments of ImplicitFLD.step over dt = 0.05)."""
     rng = np.random.default_rng(8)
     n = 1200
     p = static_particles(rng.random((3, n)), 1.0 / n, 1.0)
     x = p["xyz"]
     xi = 1.0 + 0.5 * np.sin(2 * np.pi * x[0]) * np.cos(2 * np.pi * x[1])   # E/rho
     u = 2.0 + 0.5 * np.cos(2 * np.pi * x[2])
-    rad = ImplicitFLD(PowerLawOpacity(3.0, 0.0, -1.0), c_v=1.0, a_rad=1e-1, c_light=10.0,
-                      kernel_info=KERNEL, tol=1e-12,
-                      solver=KrylovSettings(rtol=1e-14, max_it=2000))
+    args = (0.05, p["offsets"], p["nbrs"], x, p["h"], p["m"], p["rho"], p["omega"], u, xi,
+            p["period"])
+    return p, u, xi, args
+
+
+def box_update(args, tol, forcing=0.0, rtol=1e-14):
+    """The implicit update of the closed box, kappa = 3 / T (code units c_v = 1, a = 0.1,
+    c = 10)."""
+    return ImplicitFLD(PowerLawOpacity(3.0, 0.0, -1.0), c_v=1.0, a_rad=1e-1, c_light=10.0,
+                       kernel_info=KERNEL, tol=tol, forcing=forcing,
+                       solver=KrylovSettings(rtol=rtol, max_it=2000)).step(*args)
+
+
+def test_total_energy_is_conserved_to_the_solver_tolerance():
+    """Diffusion plus exchange in a closed periodic box of disordered particles: sum m (u + xi)
+    is unchanged to the Picard/Krylov tolerance while both energies change by tens of per cent."""
+    p, u, xi, args = closed_box()
     e0 = np.sum(p["m"] * (u + xi))
-    u1, xi1, rep = rad.step(0.05, p["offsets"], p["nbrs"], x, p["h"], p["m"], p["rho"],
-                            p["omega"], u, xi, p["period"])
+    u1, xi1, rep = box_update(args, 1e-12)
     assert rep.picard_iterations > 1
     assert np.max(np.abs(xi1 - xi) / xi) > 0.1 and np.max(np.abs(u1 - u) / u) > 0.1
     assert abs(np.sum(p["m"] * (u1 + xi1)) - e0) < 1e-11 * e0
@@ -242,24 +255,11 @@ def test_the_picard_stop_test_bounds_the_distance_to_the_fixed_point():
     above with a temperature-dependent opacity, at tol = 1e-4, 1e-5, 2e-6 and 1e-6 the answer
     lies within tol of the fixed point (the same update iterated to 1e-13), never after more
     iterations than stopping at a change below tol would take, and at one of them fewer."""
-    rng = np.random.default_rng(8)
-    n = 1200
-    p = static_particles(rng.random((3, n)), 1.0 / n, 1.0)
-    x = p["xyz"]
-    xi = 1.0 + 0.5 * np.sin(2 * np.pi * x[0]) * np.cos(2 * np.pi * x[1])
-    u = 2.0 + 0.5 * np.cos(2 * np.pi * x[2])
-    args = (0.05, p["offsets"], p["nbrs"], x, p["h"], p["m"], p["rho"], p["omega"], u, xi,
-            p["period"])
-
-    def update(tol):
-        return ImplicitFLD(PowerLawOpacity(3.0, 0.0, -1.0), c_v=1.0, a_rad=1e-1,
-                           c_light=10.0, kernel_info=KERNEL, tol=tol,
-                           solver=KrylovSettings(rtol=1e-14, max_it=2000)).step(*args)
-
-    u_ref, xi_ref, ref = update(1e-13)
+    _, _, _, args = closed_box()
+    u_ref, xi_ref, ref = box_update(args, 1e-13)
     saved = 0
     for tol in (1e-4, 1e-5, 2e-6, 1e-6):
-        u1, xi1, rep = update(tol)
+        u1, xi1, rep = box_update(args, tol)
         err = max(np.max(np.abs(u1 - u_ref) / u_ref), np.max(np.abs(xi1 - xi_ref) / xi_ref))
         assert err < tol and rep.error < tol, (tol, err, rep.error)
         plain = next(k for k, c in enumerate(ref.changes, 1) if c < tol)
@@ -276,23 +276,11 @@ def test_inexact_picard_keeps_the_answer_and_the_energy_with_fewer_krylov_iterat
     to rtol), sum m (u + xi) is kept to round-off (1e-13 asserted; measured 3e-16), the Picard
     count is that of exact solves and the Krylov iterations summed over the update are at most
     half of theirs (measured 24 against 54, at the default rtol 1e-8)."""
-    rng = np.random.default_rng(8)
-    n = 1200
-    p = static_particles(rng.random((3, n)), 1.0 / n, 1.0)
-    x = p["xyz"]
-    xi = 1.0 + 0.5 * np.sin(2 * np.pi * x[0]) * np.cos(2 * np.pi * x[1])
-    u = 2.0 + 0.5 * np.cos(2 * np.pi * x[2])
-    args = (0.05, p["offsets"], p["nbrs"], x, p["h"], p["m"], p["rho"], p["omega"], u, xi,
-            p["period"])
-
-    def update(tol, forcing, rtol=1e-8):
-        return ImplicitFLD(PowerLawOpacity(3.0, 0.0, -1.0), c_v=1.0, a_rad=1e-1,
-                           c_light=10.0, kernel_info=KERNEL, tol=tol, forcing=forcing,
-                           solver=KrylovSettings(rtol=rtol, max_it=2000)).step(*args)
-
-    u_ref, xi_ref, _ = update(1e-13, 0.0, rtol=1e-14)
+    p, u, xi, args = closed_box()
+    u_ref, xi_ref, _ = box_update(args, 1e-13)
     e0 = np.sum(p["m"] * (u + xi))
-    (_, _, exact), (u1, xi1, inexact) = update(1e-6, 0.0), update(1e-6, 1e-2)
+    (_, _, exact), (u1, xi1, inexact) = (box_update(args, 1e-6, rtol=1e-8),
+                                         box_update(args, 1e-6, 1e-2, rtol=1e-8))
     err = max(np.max(np.abs(u1 - u_ref) / u_ref), np.max(np.abs(xi1 - xi_ref) / xi_ref))
     assert err < 1e-6 and inexact.error < 1e-6
     assert abs(np.sum(p["m"] * (u1 + xi1)) - e0) < 1e-13 * e0
