@@ -16,7 +16,9 @@ from starsph.kernels import KERNELS
 from starsph.kernels.shapes import kernel_fourier
 from starsph.particles import ParticleSet
 from starsph.mhd import TENSILE_MODES, MHDParams
+from starsph.mhd.infall import infall_floor
 from starsph.physics import Physics
+from starsph.sinks import SinkSet
 from starsph.state import Box, SimState
 
 K = 2 * np.pi
@@ -316,3 +318,110 @@ def test_compression_across_an_external_field_freezes_the_flux():
     # without the -B_ext div v/rho term B would stay B_ext and the ratio fall to 1/1.52
     assert np.abs(ratio - 1.0).max() < 1e-3, np.abs(ratio - 1.0).max()
     assert np.abs(p.Bxyz[:2]).max() < 1e-6 * BEXT[2]
+
+# ----------------------------------------------------------------------------- sink-infall floor
+# The floor on c_h of gas falling onto a sink (mhd.cleaning.infall, starsph/mhd/infall.py), on a
+# manufactured flow: radial infall at a known speed onto a moving sink, seen across the periodic
+# boundary.  Then, in the force loop: the psi equation uses c_h = max(fast + compression term,
+# floor), the Courant step includes it, and the cleaning with such a c_h still exchanges energy
+# exactly between E_mag and E_psi and removes exactly sum m psi^2 c_h/(h rho) (the psi/c_h
+# formulation, Tricco, Price & Bate 2016, eq. 13).
+
+def test_infall_floor_on_a_radial_infall_seen_across_the_periodic_boundary():
+    """v = U - V rhat about a sink at (0.95, 0.5, 0.5) moving at U in a unit periodic box:
+    floor = f V for d <= k r_acc, f V (2 - d/(k r_acc)) out to 2 k r_acc, 0 beyond, and 0
+    for gas moving outwards."""
+    rng = np.random.default_rng(5)
+    n = 4000
+    sink = np.array([0.95, 0.5, 0.5])
+    U = np.array([0.3, -0.2, 0.1])
+    rel = rng.uniform(-0.45, 0.45, size=(3, n))             # separation, no image ambiguity
+    xyz = (sink[:, None] + rel) % 1.0                        # many wrap across x = 1
+    d = np.sqrt(np.sum(rel**2, axis=0))
+    speed = 1.0 + rng.uniform(size=n)
+    sign = np.where(rng.uniform(size=n) < 0.8, -1.0, 1.0)   # 80 % infall, 20 % outflow
+    vxyz = U[:, None] + sign * speed * rel / d
+    f, k, racc = 1.7, 3.0, 0.04
+    out = np.full(n, np.nan)
+    infall_floor(xyz, vxyz, sink[:, None], U[:, None], np.array([racc]), f, k,
+                 np.ones(3), out)
+    x = d / (k * racc)
+    taper = np.clip(2.0 - x, 0.0, 1.0)
+    expect = np.where(sign < 0, f * speed * taper, 0.0)
+    assert np.any(x < 1) and np.any((x > 1) & (x < 2)) and np.any(x > 2)
+    assert np.any((xyz[0] < 0.5) & (x < 2))                 # images across x = 1 are used
+    assert np.allclose(out, expect, rtol=1e-12, atol=1e-14)
+
+
+def test_infall_floor_takes_the_largest_over_sinks_and_ignores_open_axes():
+    xyz = np.array([[0.0], [0.0], [0.0]])
+    vxyz = np.array([[1.0], [0.0], [0.0]])                  # towards +x
+    sxyz = np.array([[1.0, -0.5], [0.0, 0.0], [0.0, 0.0]])  # one ahead at 1, one behind at 0.5
+    svxyz = np.zeros((3, 2))
+    out = np.zeros(1)
+    infall_floor(xyz, vxyz, sxyz, svxyz, np.array([0.5, 0.5]), 2.0, 2.0, np.zeros(3), out)
+    assert out[0] == pytest.approx(2.0)                     # only the sink it falls onto
+    infall_floor(xyz, vxyz, sxyz, svxyz, np.array([0.4, 0.5]), 2.0, 2.0, np.zeros(3), out)
+    assert out[0] == pytest.approx(2.0 * (2.0 - 1.0 / 0.8))   # tapered: d = 1.25 k r_acc
+    # in a box of side 1.2 periodic along x the sink ahead is nearer behind, at 0.2: outflow
+    infall_floor(xyz, vxyz, sxyz[:, :1], svxyz[:, :1], np.array([0.5]), 2.0, 2.0,
+                 np.array([1.2, 0.0, 0.0]), out)
+    assert out[0] == 0.0
+
+
+def sink_in_lattice(infall, **kw):
+    """The MHD lattice above with a massless sink at its centre (nothing but the floor sees
+    it) and clean_infall = ``infall`` within 1.5 r_acc = 0.15."""
+    sim, wk = lattice_state(clean_infall=infall, clean_infall_radius=1.5, **kw)
+    sim.state.sinks = SinkSet.from_arrays(np.full((3, 1), 0.5), np.zeros((3, 1)), 0.0, 0.1)
+    return sim, wk
+
+
+def expected_ch(p, sinks, f, k, overclean=1.0, compression=2.0):
+    """c_h from the particle data, written out here (docs/physics.md)."""
+    fast = np.sqrt(p.cs**2 + np.sum(p.Bxyz**2, axis=0) / p.rho)
+    ch = overclean * fast + compression * p.h * np.maximum(-p.divv, 0.0)
+    rel = p.xyz - sinks.xyz
+    rel -= np.rint(rel)                                      # unit periodic box
+    d = np.sqrt(np.sum(rel**2, axis=0))
+    vr = np.sum((p.vxyz - sinks.vxyz) * rel, axis=0) / d
+    taper = np.clip(2.0 - d / (k * sinks.r_acc[0]), 0.0, 1.0)
+    return np.maximum(ch, f * np.maximum(-vr, 0.0) * taper)
+
+
+def test_psi_equation_and_courant_step_use_the_infall_floor():
+    sigma = 0.4
+    sim, _ = sink_in_lattice(8.0, clean_sigma=sigma, overclean=1.5)
+    p = sim.state.particles
+    rel = p.xyz - 0.5
+    d = np.sqrt(np.sum(rel**2, axis=0))
+    p.vxyz[:] = -2.0 * rel / np.maximum(d, 1e-3)             # infall at 2
+    p = evaluate(sim, B=perturbed_field, psi=lambda x, y, z: 1e-3 * np.sin(K * y))
+    ch = expected_ch(p, sim.state.sinks, 8.0, 1.5, overclean=1.5)
+    base = 1.5 * np.sqrt(p.cs**2 + np.sum(p.Bxyz**2, axis=0) / p.rho) \
+        + 2.0 * p.h * np.maximum(-p.divv, 0.0)
+    assert np.sum(ch > 1.01 * base) > 0.05 * p.n            # the floor sets c_h there
+    expected = -ch * p.divB - p.psi * sigma * ch / p.h - 0.5 * p.psi * p.divv
+    assert np.allclose(p.dpsidt, expected, rtol=1e-12, atol=0)
+    dt = sim.timestep.by_name["Courant/force"].dt
+    assert np.all(dt <= sim.phys.c_cour * p.h / ch * (1 + 1e-12))
+
+
+def test_cleaning_with_the_infall_floor_conserves_and_dissipates_exactly():
+    """Random, strongly magnetised moving state with a sink, the floor raising c_h on part of
+    the gas: the hyperbolic part conserves E_kin + E_th + E_mag + E_psi to round-off and the
+    parabolic part removes exactly sum m psi^2 c_h/(h rho)."""
+    sim, _ = sink_in_lattice(10.0, ncell=8, clean_sigma=0.0)
+    p = random_state(sim)
+    ch = expected_ch(p, sim.state.sinks, 10.0, 1.5)
+    base = np.sqrt(p.cs**2 + np.sum(p.Bxyz**2, 0) / p.rho) \
+        + 2.0 * p.h * np.maximum(-p.divv, 0.0)
+    assert np.sum(ch > 1.01 * base) > 10                     # the floor sets c_h there
+    ekin, eth, emag, epsi, scale = energy_rates(p)
+    assert abs(ekin + eth + emag + epsi) < 1e-13 * scale, (ekin, eth, emag, epsi)
+    sim, _ = sink_in_lattice(10.0, ncell=8, clean_sigma=1.0)
+    p = random_state(sim)
+    ch = expected_ch(p, sim.state.sinks, 10.0, 1.5)
+    ekin, eth, emag, epsi, scale = energy_rates(p)
+    removed = -np.sum(p.m * p.psi**2 * ch / (p.h * p.rho))
+    assert ekin + eth + emag + epsi == pytest.approx(removed, rel=1e-10)

@@ -24,7 +24,9 @@ sum_a m_a f_a is removed by the caller as one uniform acceleration (see
   du_a/dt += -sum_b m_b (alpha_B v_sig,B / 4) |B_a - B_b|^2 Fbar_ab  (resistive heating),
 constrained hyperbolic/parabolic cleaning evolving psi/c_h (Tricco & Price 2012; Tricco, Price
 & Bate 2016, eq. 8), psi = c_h (psi/c_h), c_h = f_clean sqrt(c_s^2 + v_A^2) + f_comp h max(0, -div v)
-(the second term lets the cleaning outrun compression, which amplifies div B; docs/physics.md):
+(the second term lets the cleaning outrun compression, which amplifies div B; docs/physics.md),
+or, where larger, the per-particle floor ``MHDArrays.chfloor`` (the sink-infall floor of
+:mod:`starsph.mhd.infall`; empty = none):
   d(psi/c_h)_a/dt = -c_h (div B)_a - (psi/c_h)_a sigma c_h / h_a - (psi/c_h)_a (div v)_a / 2,
   (div B)_a = (1/(Omega_a rho_a)) sum_b m_b (B_b - B_a).rhat F_ab(h_a)   (difference operator,
 the conjugate of the symmetric grad psi above, so that cleaning conserves E_mag + E_psi).
@@ -67,11 +69,12 @@ def tensile_fraction(mode, pressure, b2):
 
 
 @njit(cache=True, inline="always")
-def cleaning_speed(overclean, compression, fast, h, divv):
-    """c_h = f_clean v_fast + f_comp h max(0, -div v); zero when cleaning is off (f_clean = 0)."""
+def cleaning_speed(overclean, compression, fast, h, divv, floor=0.0):
+    """c_h = max(f_clean v_fast + f_comp h max(0, -div v), floor); zero when cleaning is off
+    (f_clean = 0).  ``floor`` is the particle's sink-infall floor (:mod:`starsph.mhd.infall`)."""
     if overclean <= 0.0:
         return 0.0
-    return overclean * fast + compression * h * max(-divv, 0.0)
+    return max(overclean * fast + compression * h * max(-divv, 0.0), floor)
 
 
 class ForceParams(NamedTuple):
@@ -98,11 +101,12 @@ class MHDArrays(NamedTuple):
     divB: np.ndarray
     curlB: np.ndarray      # (3, N)
     borve: np.ndarray      # (3, N) or (3, 0): each particle's Borve acceleration
+    chfloor: np.ndarray    # (N,) or (0,): a lower bound on each particle's c_h
 
     @classmethod
     def off(cls) -> "MHDArrays":
         e3, e = np.zeros((3, 0)), np.zeros(0)
-        return cls(False, np.zeros(MHD_NPAR), e3, e, e3, e, e, e3, e3)
+        return cls(False, np.zeros(MHD_NPAR), e3, e, e3, e, e, e3, e3, e)
 
 
 @njit(parallel=True, cache=True)
@@ -128,7 +132,8 @@ def force_pass(kern, par, tree, gas, mhd_arrays, selfgrav, zeta, period, active,
     divv, axyz, dudt = gas.divv, gas.axyz, gas.dudt
     mhd, mhd_par, Bxyz, psi = mhd_arrays.on, mhd_arrays.par, mhd_arrays.B, mhd_arrays.psi
     dBevoldt, dpsidt, divB = mhd_arrays.dBevoldt, mhd_arrays.dpsidt, mhd_arrays.divB
-    curlB, borve = mhd_arrays.curlB, mhd_arrays.borve
+    curlB, borve, chfloor = mhd_arrays.curlB, mhd_arrays.borve, mhd_arrays.chfloor
+    has_floor = chfloor.shape[0] > 0
     alpha_B = mhd_par[MHD_ALPHA_B]
     sigma_clean = mhd_par[MHD_SIGMA]
     overclean = mhd_par[MHD_OVERCLEAN]
@@ -169,7 +174,8 @@ def force_pass(kern, par, tree, gas, mhd_arrays, selfgrav, zeta, period, active,
                 Bxi, Byi, Bzi = Bxyz[0, i], Bxyz[1, i], Bxyz[2, i]
                 b2i = Bxi * Bxi + Byi * Byi + Bzi * Bzi
                 ci = np.sqrt(ci * ci + b2i / rhoi)                   # fast speed
-                chi = cleaning_speed(overclean, compression, ci, hi, divv[i])
+                chi = cleaning_speed(overclean, compression, ci, hi, divv[i],
+                                     chfloor[i] if has_floor else 0.0)
                 psii = chi * psi[i]                                  # psi = c_h (psi/c_h)
             ax, ay, az = axyz[0, i], axyz[1, i], axyz[2, i]
             du = 0.0
@@ -251,7 +257,8 @@ def force_pass(kern, par, tree, gas, mhd_arrays, selfgrav, zeta, period, active,
                     dbx -= wi * dvx * bri
                     dby -= wi * dvy * bri
                     dbz -= wi * dvz * bri
-                    psij = cleaning_speed(overclean, compression, cj, hj, divv[j]) * psi[j]
+                    psij = cleaning_speed(overclean, compression, cj, hj, divv[j],
+                                          chfloor[j] if has_floor else 0.0) * psi[j]
                     gpsi = wi * psii + wj * psij
                     dbx -= gpsi * rx
                     dby -= gpsi * ry

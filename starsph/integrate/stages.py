@@ -213,7 +213,8 @@ class Forces(Stage):
         p, phys = sim.state.particles, sim.phys
         gravity = phys.gravity is not None       # the zeta term (Price & Monaghan 2007)
         ibin = p.ibin if "individual" in p.features else np.zeros(p.n, np.int8)
-        field = MHDArrays.off() if self.field is None else self.field.force_arrays(p)
+        field = (MHDArrays.off() if self.field is None
+                 else self.field.force_arrays(p, sim.state.sinks, sim.period))
         force_pass(KernelArgs.of(phys.kinfo), self.par, sim.tree, Gas.from_particles(p),
                    field, gravity, p.zeta if gravity else self.no_zeta, sim.period,
                    sim.active_mask(), ibin, self.courant.dt, self.ibin_neigh)

@@ -24,6 +24,8 @@ class MHDParams:
     clean_sigma: float = 1.0              # parabolic decay: tau = h/(sigma c_h)
     overclean: float = 1.0                # c_h = overclean * fast speed; 0 switches cleaning off
     clean_compression: float = 2.0        # ... + clean_compression * h max(0, -div v)
+    clean_infall: float = 0.0             # c_h >= clean_infall * infall speed onto a sink
+    clean_infall_radius: float = 5.0      # ... within this many r_acc (tapered to twice it)
     tensile: int = TENSILE_BETA_RAMP
     B_external: tuple = (0.0, 0.0, 0.0)   # uniform external field (code units)
     max_mean_hdivb: float = math.inf      # stop when the mean h|div B|/|B| exceeds this
@@ -51,6 +53,8 @@ def build_mhd(mhd, units) -> MHDParams:
         alpha_B=mhd.resistivity.alpha_B, clean_sigma=mhd.cleaning.sigma,
         overclean=mhd.cleaning.overclean if mhd.cleaning.enabled else 0.0,
         clean_compression=mhd.cleaning.compression,
+        clean_infall=mhd.cleaning.infall if mhd.cleaning.enabled else 0.0,
+        clean_infall_radius=mhd.cleaning.infall_radius,
         tensile=TENSILE_MODES[mhd.tensile_correction],
         B_external=tuple(mhd.external_field.code_vector(units, None))
         if mhd.external_field is not None else (0.0, 0.0, 0.0),

@@ -18,6 +18,7 @@ import numpy as np
 from ..forces.force_loop import TENSILE_NONE, MHDArrays
 from ..integrate.errors import SimulationError
 from ..integrate.stages import Stage
+from .infall import infall_floor
 
 
 class TotalField(Stage):
@@ -131,15 +132,23 @@ class MHDRun:
         self.tensile = params.tensile != TENSILE_NONE
         self.borve = np.zeros((3, 0))            # Borve accelerations of the last evaluation
 
-    def force_arrays(self, p) -> MHDArrays:
-        """B, psi/c_h and the MHD outputs for :func:`starsph.forces.force_pass`."""
+    def force_arrays(self, p, sinks=None, period=None) -> MHDArrays:
+        """B, psi/c_h and the MHD outputs for :func:`starsph.forces.force_pass`; with
+        ``mhd.cleaning.infall`` and sinks, the c_h floor of :mod:`.infall` (all particles:
+        inactive neighbours' c_h enters the active ones' grad psi)."""
         borve = np.zeros((3, 0))
         if self.tensile:
             if self.borve.shape[1] != p.n:
                 self.borve = np.zeros((3, p.n))
             borve = self.borve
+        floor = np.zeros(0)
+        if self.params.clean_infall > 0.0 and sinks is not None and sinks.n > 0:
+            floor = np.empty(p.n)
+            infall_floor(p.xyz, p.vxyz, sinks.xyz, sinks.vxyz, sinks.r_acc,
+                         self.params.clean_infall, self.params.clean_infall_radius,
+                         np.zeros(3) if period is None else period, floor)
         return MHDArrays(True, self.params.par, p.Bxyz, p.psi, p.dBevoldt, p.dpsidt, p.divB,
-                         p.curlBxyz, borve)
+                         p.curlBxyz, borve, floor)
 
     def stages(self, sim) -> list:
         """(anchor, stage): B after the EOS; after the forces the external field's induction
