@@ -29,7 +29,7 @@ class CleaningConfig(_Model):
     compression: float = Field(2.0, ge=0, description=(
         "Adds this times h max(0, -div v) to c_h, so that cleaning outruns compression, which "
         "amplifies div B (the infall onto sinks); 0 = the fast speed alone"))
-    infall: float = Field(0.0, ge=0, le=10, description=(
+    infall: float = Field(4.0, ge=0, le=10, description=(
         "c_h >= this times the radial infall speed onto a sink, max(0, -(v - v_sink).rhat), "
         "for gas within infall_radius accretion radii (tapered to 0 at twice that), so that "
         "the cleaning wave outruns the infall; 0 = off"))

@@ -24,7 +24,7 @@ class MHDParams:
     clean_sigma: float = 1.0              # parabolic decay: tau = h/(sigma c_h)
     overclean: float = 1.0                # c_h = overclean * fast speed; 0 switches cleaning off
     clean_compression: float = 2.0        # ... + clean_compression * h max(0, -div v)
-    clean_infall: float = 0.0             # c_h >= clean_infall * infall speed onto a sink
+    clean_infall: float = 4.0             # c_h >= clean_infall * infall speed onto a sink
     clean_infall_radius: float = 5.0      # ... within this many r_acc (tapered to twice it)
     tensile: int = TENSILE_BETA_RAMP
     B_external: tuple = (0.0, 0.0, 0.0)   # uniform external field (code units)
