@@ -355,6 +355,8 @@ def main(argv=None):
                     help="end time in units of 6.7e-24 (the same for every dtfac)")
     ap.add_argument("--phantom", help="the modified test binary (bin/phantomtest): run each "
                     "case in Phantom first, then in starsph")
+    ap.add_argument("--phantom-logs", help="instead of running Phantom, read its output of each "
+                    "case from this folder, as ph_nx<nx>_f<dtfac>.log (docs/radiation_phantom.md)")
     ap.add_argument("--itsmax", type=int, default=1000000, help="Phantom's itsmax_rad")
     ap.add_argument("--tol-rad", type=float, default=1e-6, help="Phantom's tol_rad")
     ap.add_argument("--json", help="write every step's numbers here")
@@ -375,8 +377,14 @@ def main(argv=None):
         for dtfac in args.dtfac:
             nsteps = max(1, int(round(args.t_end / dtfac)))
             dt = dtfac * DT_TEST
-            if args.phantom:
-                ph = run_phantom(args.phantom, nx, dtfac, nsteps, args.itsmax, args.tol_rad)
+            log = (os.path.join(args.phantom_logs, f"ph_nx{nx}_f{dtfac:g}.log")
+                   if args.phantom_logs else None)
+            if args.phantom or (log and os.path.exists(log)):
+                if log and os.path.exists(log):
+                    with open(log) as f:
+                        ph = parse_phantom(f.read(), dt)
+                else:
+                    ph = run_phantom(args.phantom, nx, dtfac, nsteps, args.itsmax, args.tol_rad)
                 ps = phantom_summary(ph, references(p, fld, dt, nsteps, phantom_form=True))
                 ph["summary"] = ps
                 results.append(dict(code="phantom", nx=nx, dtfac=dtfac, **ph))
