@@ -14,13 +14,16 @@ periodic branch), with Phantom's physical constants (src/main/physcon.f90), solv
 as tests/test_radiation.py's static_particles does, and steps ``ImplicitFLD.step`` with the
 settings a run's ``radiation`` section builds by default (CG/ICC, reused preconditioner, Krylov
 rtol, Picard tolerance and forcing from starsph.radiation.config), at the steps
-dt = dtfac x 6.7e-24 (Phantom's test forces 6.7e-24).  Per step it prints the Picard
-iterations, the CG iterations of each Picard solve, the wall time of the update, the amplitude
-of the sine mode (the projection sum (xi/xi0 - 1) sin kx / sum sin^2 kx, as the modified
-Phantom test prints it) and the analytic amplitude 0.1 exp(-D k^2 t).
+dt = dtfac x 6.7e-24 (Phantom's test forces 6.7e-24).  Per case it prints the Picard and CG
+iterations per step, the median wall time of an update, the final amplitude of the sine mode
+(the projection sum (xi/xi0 - 1) sin kx / sum sin^2 kx, as the modified Phantom test prints
+it) and its error against the analytic amplitude 0.1 exp(-D k^2 t), backward Euler on the
+continuum operator and backward Euler on the code's own SPH operator (:func:`references`);
+with ``--phantom`` (the modified test binary) each case runs in Phantom first, parsed from its
+output (Jacobi sweeps per update, their wall time, the amplitude).
 
     NUMBA_NUM_THREADS=1 python tools/rad_phantom_compare.py --nx 32 64 --dtfac 1 8 64 \\
-        --t-end 64 --json out.json
+        --t-end 64 --phantom /path/to/phantom/bin/phantomtest --json out.json
 
 ``--t-end`` is in units of the 6.7e-24 step (so 64 = 64, 8 and 1 steps of the three dtfac).
 """
