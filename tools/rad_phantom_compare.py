@@ -138,8 +138,9 @@ class FixedLambdaFLD(ImplicitFLD):
     .false. (the gas is optically thin, kappa rho L ~ 2e-17 over the box, so the limiter would
     switch the diffusion off; the analytic decay is that of lambda = 1/3)."""
 
-    def limiter(self, geometry, rho, E, T):
-        return np.full(rho.shape, 1.0 / 3.0), self.opacity.rosseland(rho, T) * rho
+    def limiter(self, geometry, rho, E, T, kappa_R=None):
+        kr = self.opacity.rosseland(rho, T) if kappa_R is None else kappa_R
+        return np.full(rho.shape, 1.0 / 3.0), kr * rho
 
 
 def default_update():
