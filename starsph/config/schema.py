@@ -207,7 +207,7 @@ class NumericsConfig(_Model):
         "energy, the .ev column ebudget) drifts by more than this fraction of its scale, the "
         "largest max(|E_pot|, E_kin + E_mag + E_psi) so far: a blow-up; null = never.  "
         "Checked at every .ev row, whatever the physics.  The README main job's members close "
-        "to 4e-3 to 1.9e-2; 1000-particle clouds with sinks reach 2e-2 to 7e-2"))
+        "to 3.5e-3 to 1.8e-2; 1000-particle clouds with sinks reach 2e-2 to 7e-2"))
 
 
 class OutputConfig(_Model):
