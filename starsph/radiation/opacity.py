@@ -55,9 +55,10 @@ def bell_lin_transition(i: int, rho):
 
 
 @njit(parallel=True, cache=True)
-def _bell_lin(rho_cgs, T, kappa, a, b, scale, out):
-    """out = scale kappa_i rho^a_i T^b_i in the regime i of each particle: the first whose
-    upper transition (:func:`bell_lin_transition`, the same expression) lies above T."""
+def _bell_lin(rho_cgs, T, kappa, a, b, scale, out, regime):
+    """out = scale kappa_i rho^a_i T^b_i in the regime i (written to ``regime``) of each
+    particle: the first whose upper transition (:func:`bell_lin_transition`, the same
+    expression) lies above T."""
     last = kappa.shape[0] - 1
     for n in prange(T.shape[0]):
         r, t = rho_cgs[n], T[n]
@@ -67,6 +68,7 @@ def _bell_lin(rho_cgs, T, kappa, a, b, scale, out):
             if t < (kappa[i + 1] / kappa[i]) ** e * r ** ((a[i + 1] - a[i]) * e):
                 break
             i += 1
+        regime[n] = i
         out[n] = scale * kappa[i] * r ** a[i] * t ** b[i]
 
 
@@ -80,22 +82,21 @@ class BellLinOpacity:
     rho_cgs: float = 1.0          # code density -> g cm^-3
     scale: float = 1.0            # cm^2 g^-1 -> code opacity
 
-    def regime(self, rho, T) -> np.ndarray:
-        rho = np.asarray(rho, np.float64) * self.rho_cgs
-        T = np.asarray(T, np.float64)
-        i = np.zeros(np.broadcast(rho, T).shape, np.int64)
-        for k in range(len(_BL_KAPPA) - 1):
-            i = np.where((i == k) & (T >= bell_lin_transition(k, rho)), k + 1, i)
-        return i
-
-    def rosseland(self, rho, T):
+    def evaluate(self, rho, T):
+        """``(kappa, regime)`` at (rho, T) in code units (:func:`_bell_lin`)."""
         rho_c, T = np.broadcast_arrays(np.asarray(rho, np.float64) * self.rho_cgs,
                                        np.asarray(T, np.float64))
         shape = T.shape
         rho_c, T = np.ascontiguousarray(rho_c).ravel(), np.ascontiguousarray(T).ravel()
-        out = np.empty(T.shape[0])
-        _bell_lin(rho_c, T, _BL_KAPPA, _BL_A, _BL_B, float(self.scale), out)
-        return out.reshape(shape)
+        out, regime = np.empty(T.shape[0]), np.empty(T.shape[0], np.int64)
+        _bell_lin(rho_c, T, _BL_KAPPA, _BL_A, _BL_B, float(self.scale), out, regime)
+        return out.reshape(shape), regime.reshape(shape)
+
+    def regime(self, rho, T) -> np.ndarray:
+        return self.evaluate(rho, T)[1]
+
+    def rosseland(self, rho, T):
+        return self.evaluate(rho, T)[0]
 
     planck = rosseland
 

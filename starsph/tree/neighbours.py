@@ -20,8 +20,7 @@ from .walk import collect_candidates, min_image
 
 
 @njit(cache=True)
-def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, near, row, offsets, neighbours,
-               fill):
+def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, offsets, neighbours, fill):
     """Count (``fill`` false) or write the rows of the particles of one leaf.
 
     The candidates are gathered once per leaf into ``near``: x, y, z, radkern h and, per
@@ -40,10 +39,8 @@ def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, near, row, offsets, nei
         hleaf = max(hleaf, h[i])
     buf, ncand = collect_candidates(leaf, radkern * hleaf, True, radkern, start, end, right,
                                     skip, bmin, bmax, hmax, xyz, h, period, buf)
-    if row.shape[0] < ncand:
-        row = np.empty(ncand + ncand // 2, np.int64)
-        near = np.empty((7, ncand + ncand // 2))
-    inside = np.empty(ncand, np.int64)
+    row, inside = np.empty(ncand, np.int64), np.empty(ncand, np.int64)
+    near = np.empty((7, ncand))
     reach = radkern * hleaf
     for c in range(ncand):
         reach = max(reach, radkern * h[buf[c]])
@@ -100,18 +97,14 @@ def _leaf_rows(leaf, radkern, tree, xyz, h, period, buf, near, row, offsets, nei
                 neighbours[o + k] = row[k]
         else:
             offsets[i + 1] = pos
-    return buf, near, row
 
 
 @njit(parallel=True, cache=True)
 def _pass(fill, radkern, tree, xyz, h, period, offsets, neighbours):
     leaves = tree.leaves
     for k in prange(leaves.shape[0]):
-        buf = np.empty(1024, np.int64)
-        row = np.empty(1024, np.int64)
-        near = np.empty((7, 1024))
-        _leaf_rows(leaves[k], radkern, tree, xyz, h, period, buf, near, row, offsets,
-                   neighbours, fill)
+        _leaf_rows(leaves[k], radkern, tree, xyz, h, period, np.empty(1024, np.int64),
+                   offsets, neighbours, fill)
 
 
 def neighbour_lists(tree: Tree, xyz: np.ndarray, h: np.ndarray, period: np.ndarray,
